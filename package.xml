@@ -27,6 +27,8 @@
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
+  <exec_depend>launch</exec_depend>
+  <exec_depend>launch_ros</exec_depend>
 
   <!-- Python libraries (rosdep keys; pinned versions in requirements/). -->
   <exec_depend>python3-numpy</exec_depend>
@@ -42,8 +44,6 @@
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>
-  <test_depend>launch</test_depend>
-  <test_depend>launch_ros</test_depend>
 
   <export>
     <build_type>ament_python</build_type>
