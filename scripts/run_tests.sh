@@ -7,6 +7,12 @@
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 bash "$ROOT/scripts/setup_env.sh"
+# The EtherCAT tests put an emulated bus on a veth pair in a network namespace
+# (iproute2, root). Install iproute2 where it is missing and we may.
+if ! command -v ip >/dev/null 2>&1 && [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
+  (apt-get update -qq && apt-get install -y -qq iproute2) >/dev/null 2>&1 ||
+    echo "[tests] could not install iproute2: the EtherCAT tests will skip" >&2
+fi
 # shellcheck disable=SC1091
 set +u; source "$ROOT/scripts/env.sh"; set -u
 # Keep this run's DDS traffic to itself.
