@@ -13,7 +13,8 @@ def data_tree(folder):
     pairs = {}
     for path in glob.glob(os.path.join(folder, '**', '*'), recursive=True):
         if os.path.isfile(path):
-            pairs.setdefault(os.path.join('share', PACKAGE, os.path.dirname(path)), []).append(path)
+            target = os.path.join('share', PACKAGE, os.path.dirname(path))
+            pairs.setdefault(target, []).append(path)
     return sorted(pairs.items())
 
 

@@ -13,10 +13,11 @@ In lockstep mode the controller runs one cycle per simulated state
 import os
 
 from ament_index_python.packages import get_package_share_directory
-from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, OpaqueFunction
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
+
+from launch import LaunchDescription
 
 
 def _nodes(context):
@@ -43,7 +44,8 @@ def _nodes(context):
         name='wbc_node',
         output='screen',
         parameters=[
-            os.path.join(share, 'config', LaunchConfiguration('controller_config').perform(context)),
+            os.path.join(share, 'config',
+                         LaunchConfiguration('controller_config').perform(context)),
             {'use_sim_time': lockstep, 'loop.trigger': 'state' if lockstep else 'timer'},
         ],
     )
