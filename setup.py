@@ -20,6 +20,10 @@ def data_tree(folder):
 
 # Console scripts: each is a real executable (ros2 run rover_wbc <name>).
 ENTRY_POINTS = [
+    'wbc_node = rover_wbc.nodes.wbc_node:main',
+    'sim_bridge = sim_bridge.node:main',
+    'hardware_bridge = rover_wbc.hardware.bridge.hardware_bridge_node:main',
+    'goal_sender = rover_wbc.tools.goal_sender:main',
 ]
 
 setup(

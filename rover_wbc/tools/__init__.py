@@ -1,0 +1,1 @@
+"""Command-line tools that drive the system over ROS: goal sender, main job."""
