@@ -22,3 +22,14 @@ def description(geometry) -> RobotDescription:
 def rng() -> np.random.Generator:
     """Return a seeded random generator (deterministic tests)."""
     return np.random.default_rng(20261213)
+
+
+# --- whole-body model and controller fixtures (dynamics/controller engineer) ---
+
+
+@pytest.fixture(scope='session')
+def wb_model(description):
+    """Return a WholeBodyModel of the default description (shared: call update first)."""
+    from rover_wbc.whole_body_model import WholeBodyModel
+
+    return WholeBodyModel(description)
