@@ -3,9 +3,8 @@
 # Controller keys (rover_wbc.controller_config.PARAMETERS) are kept in this one block;
 # node-only keys (rates, timeouts, topics) go below it.
 # Coordinate splitting needs joint 1 NOT parallel to the platform yaw axis when joints
-# 4-6 are the null space (docs/controller.md, "Admissible split"). With the default upright
-# arm mount it is parallel: tracking then runs on the task-priority fallback (flagged
-# `singular`), or use null_space_joints [1, 5, 6], or tilt the mount (arm_mount_rpy).
+# 4-6 are the null space (docs/controller.md, "Admissible split"): the default arm mount
+# is tilted 45 deg forward for this reason (config/robot_description.yaml).
 wbc_node:
   ros__parameters:
     # --- controller ---

@@ -26,4 +26,4 @@ drive_torque_limit: 20.0         # Nm per wheel
 wheel_rate_limit: 8.0            # rad/s (0.8 m/s at r = 0.1 m)
 
 arm_mount_xyz: [0.20, 0.0, 0.075]  # m, Jaco2 base frame in base_link (on the chassis top)
-arm_mount_rpy: [0.0, 0.0, 0.0]     # rad, URDF roll-pitch-yaw
+arm_mount_rpy: [0.0, 0.785398, 0.0]  # rad, URDF roll-pitch-yaw: tilted 45 deg forward (see docs)

@@ -94,7 +94,7 @@ class RoverGeometry:
     drive_torque_limit: float = 20.0
     wheel_rate_limit: float = 8.0
     arm_mount_xyz: tuple = (0.20, 0.0, 0.075)
-    arm_mount_rpy: tuple = (0.0, 0.0, 0.0)
+    arm_mount_rpy: tuple = (0.0, 0.785398, 0.0)
 
     def __post_init__(self) -> None:
         """Normalise sequences to tuples of floats and validate every field.

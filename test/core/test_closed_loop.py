@@ -17,6 +17,7 @@ DT = 1e-3
 Q0 = np.array([0.0, 0.0, 0.0, 0.0, 2.9, 1.3, -2.07, 1.4, 0.0])
 NS = (4, 5, 6)  # the paper's split (Exp. 2); joint 6 alone in regulation
 TILTED = RobotDescription(RoverGeometry(arm_mount_rpy=(0.0, math.pi / 4, 0.0)))
+UPRIGHT = RobotDescription(RoverGeometry(arm_mount_rpy=(0.0, 0.0, 0.0)))
 """Arm base pitched by 45°: joint 1 is not parallel to the platform yaw axis, so the
 paper's coordinate split (joints 4-6 as null space) is admissible (docs/controller.md)."""
 FAST = {'task.omega_x': [2.0] * 6, 'task.l_ns': [1.0] * 3}
@@ -169,7 +170,7 @@ def test_regulation_after_stop_locks_steering_and_converges(variant):
 def test_upright_mount_needs_joint_1_in_the_null_space():
     """Upright mount: joint 1 ∥ platform yaw. Split (1, 5, 6) is admissible there."""
     params = dict(FAST, **{'task.null_space_joints': [1, 5, 6]})
-    ctrl, plant = make(params, description=RobotDescription.default())
+    ctrl, plant = make(params, description=UPRIGHT)
     T0 = ctrl.current_reference.T_odom_ee.copy()
     traj = line_trajectory(T0, Q0[[3, 7, 8]] + 0.05, (0.1, 0.03, 0.0), ns=(1, 5, 6))
     ctrl.set_trajectory(traj)
@@ -180,7 +181,7 @@ def test_upright_mount_needs_joint_1_in_the_null_space():
 
 
 def test_upright_mount_with_456_is_flagged_singular_but_stays_bounded():
-    ctrl, plant = make({'task.omega_x': [2.0] * 6}, description=RobotDescription.default())
+    ctrl, plant = make({'task.omega_x': [2.0] * 6}, description=UPRIGHT)
     T0 = ctrl.current_reference.T_odom_ee.copy()
     traj = line_trajectory(T0, Q0[6:], (0.1, 0.0, 0.0), ns=(4, 5, 6))
     ctrl.set_trajectory(traj)
