@@ -24,3 +24,7 @@ fi
 export ROS_LOG_DIR="${ROS_LOG_DIR:-$_rw_root/log/ros}"
 unset _rw_root _rw_venv _rw_prefix
 export COLCON_DEFAULTS_FILE="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)/colcon_defaults.yaml"
+# The controller's matrices are 7x7 to 9x9: OpenBLAS threads only add latency
+# (and contend with the 1 kHz loop) at that size.
+export OPENBLAS_NUM_THREADS="${OPENBLAS_NUM_THREADS:-1}"
+export OMP_NUM_THREADS="${OMP_NUM_THREADS:-1}"
