@@ -41,6 +41,6 @@ sim_bridge:
     settle_time: 0.5             # s the rover settles before t = 0
     initial:
       base_pose: [0.0, 0.0, 0.0]  # x, y (m), theta (rad) in odom
-      arm_q: [4.799655442984406, 2.923426497090502, 1.0035643198967394, 4.2062434973063345, 1.4486232791552935, 1.3089969389957472]
+      arm_q: [5.323254218582705, 2.050761871093337, 0.6544984694978736, 4.2062434973063345, 1.4486232791552935, 1.3089969389957472]  # READY_ARM_Q (rover_wbc/description/jaco2.py)
       steering: [0.0, 0.0, 0.0, 0.0]
     viewer: false                # MuJoCo viewer (only with a display)

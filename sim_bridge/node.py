@@ -55,7 +55,7 @@ from rover_wbc.bridge.state_messages import fill_odometry, set_stamp_ns
 from rover_wbc.exceptions import RoverWbcError
 from rover_wbc.names import BASE_FRAME, EE_FRAME
 from rover_wbc_msgs.msg import Disturbance
-from sim_bridge.plant_config import KINOVA_HOME, PlantConfig
+from sim_bridge.plant_config import READY_ARM_Q, PlantConfig
 from sim_bridge.rover_plant import RoverPlant
 from sim_bridge.sim_backend import SimBackend
 from sim_bridge.terrain import TERRAINS, terrain_from_name
@@ -453,7 +453,7 @@ def _declare_parameters(node: SimBridgeNode) -> dict:
         _ro('Start pose (x, y, theta) in odom, m and rad', darray),
     ).value
     arm_q = d(
-        'initial.arm_q', list(KINOVA_HOME),
+        'initial.arm_q', list(READY_ARM_Q),
         _ro('Start arm joint angles, rad (6)', darray),
     ).value
     steering = d(

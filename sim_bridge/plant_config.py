@@ -13,11 +13,12 @@ import math
 
 import numpy as np
 
+from rover_wbc.description.jaco2 import HOME_ARM_Q, READY_ARM_Q
 from rover_wbc.exceptions import ConfigError
 from rover_wbc.robot_state import PlatformMode
 from sim_bridge.terrain import RIGID, Terrain
 
-KINOVA_HOME = tuple(math.radians(a) for a in (275.0, 167.5, 57.5, 241.0, 83.0, 75.0))
+KINOVA_HOME = HOME_ARM_Q
 """Approximately Kinova's Jaco2 'home' pose (folded, hand in front), rad."""
 
 
@@ -132,7 +133,7 @@ class PlantConfig:
     odometry_decimation: int = 1
     seed: int = 0
     settle_time: float = 0.5
-    initial_arm_q: tuple = KINOVA_HOME
+    initial_arm_q: tuple = READY_ARM_Q
     initial_base_pose: tuple = (0.0, 0.0, 0.0)
     initial_steering: tuple = (0.0, 0.0, 0.0, 0.0)
     terrain: Terrain = RIGID

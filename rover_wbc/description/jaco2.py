@@ -157,3 +157,15 @@ def forward_kinematics_dh(q_arm) -> np.ndarray:
     for i in range(6):
         T_base_ee = T_base_ee @ dh_transform(DH_ALPHA[i], DH_A[i], DH_D[i], theta[i])
     return T_base_ee
+
+HOME_ARM_Q = tuple(math.radians(a) for a in (275.0, 167.5, 57.5, 241.0, 83.0, 75.0))
+"""Approximately Kinova's Jaco2 'home' pose (folded, hand in front), rad."""
+
+READY_ARM_Q = tuple(math.radians(a) for a in (305.0, 117.5, 37.5, 241.0, 83.0, 75.0))
+"""Start pose for whole-body tracking, rad: home with joints 1-3 moved by
+(+30°, −50°, −20°). With the default 45° arm mount and joints 4-6 as null
+space, the task Jacobian of (x, y, θ, η1, η2, η3) has its smallest singular
+value at 0.23 here against 0.043 at home (condition 7.7 against 42), so the
+kinematic condition (eq. 52-53) stays well conditioned as the tool moves up,
+down and sideways. The hand is about 0.65 m ahead of and 0.25 m above
+base_link, pointing forward and down."""
