@@ -309,10 +309,11 @@ def main(argv=None) -> int:
                   f'{100 * od["max_trans_m"]:6.2f} cm {math.degrees(od["max_rot_rad"]):6.2f} deg')
         print(f'  after {args.settle:.1f} s of regulation: {100 * m["final_trans_m"]:.2f} cm, '
               f'{math.degrees(m["final_rot_rad"]):.2f} deg (phase {m["final_phase"]})')
-        print(f'  controller compute p50 {1e6 * loop["compute_p50_s"]:.0f} us, p99 '
-              f'{1e6 * loop["compute_p99_s"]:.0f} us; period p50 '
-              f'{1e3 * loop["period_p50_s"]:.3f} ms (simulated time); overruns '
+        print(f'  controller cycle compute p50 {1e6 * loop["compute_p50_s"]:.0f} us, p99 '
+              f'{1e6 * loop["compute_p99_s"]:.0f} us; cycles over the 1 ms budget '
               f'{loop["overruns"]} of {loop["cycles"]}')
+        print(f'  lockstep step period (wall clock) p50 {1e3 * loop["period_p50_s"]:.2f} ms, '
+              f'p99 {1e3 * loop["period_p99_s"]:.2f} ms')
         print(f'  {m["sim_time_s"]:.1f} s simulated in {wall:.1f} s wall clock')
         print(f'  metrics: {out / "metrics.json"}\n  plot:    {out / "main_job.png"}')
         status = 0
