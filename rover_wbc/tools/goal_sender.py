@@ -42,8 +42,8 @@ from rover_wbc_msgs.msg import ControllerState, GoalStatus, TaskTrajectoryPoint
 from rover_wbc_msgs.msg import TaskTrajectory as TaskTrajectoryMsg
 
 GOAL_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
-"""Latched, so a goal published before wbc_node subscribes still arrives."""
+                      durability=DurabilityPolicy.VOLATILE)
+"""Reliable and volatile, as wbc_node subscribes goals (a latched goal would replay)."""
 
 
 def duration_msg(seconds: float) -> Duration:
@@ -200,6 +200,12 @@ def main(argv=None) -> int:
                                     f'{args.timeout:.0f} s: is wbc_node running?')
             return 1
         publisher, msg, traj = node.build()
+        # wbc_node's goal subscriptions are volatile: publish only once matched.
+        while publisher.get_subscription_count() == 0 and time.monotonic() < deadline:
+            rclpy.spin_once(node, timeout_sec=0.05)
+        if publisher.get_subscription_count() == 0:
+            node.get_logger().error(f'nobody subscribes {publisher.topic_name}')
+            return 1
         publisher.publish(msg)
         node.get_logger().info(f'sent {args.trajectory}: {len(msg.points)} points, '
                                f'{traj.duration:.2f} s')
