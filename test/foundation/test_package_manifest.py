@@ -19,6 +19,9 @@ import pytest
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 SOURCE_DIRS = ('rover_wbc', 'sim_bridge', 'launch')
 PROJECT = {'rover_wbc', 'sim_bridge', 'rover_wbc_msgs'}
+# Test fixtures that the benchmark scripts load from a source checkout (they
+# say so when run from an install): project code, not a dependency.
+SOURCE_TREE_FIXTURES = {p.stem for p in (ROOT / 'test').rglob('*.py')}
 
 # Python import name -> (rosdep key in package.xml, pip name in requirements/python.txt).
 PYTHON_LIBS = {
@@ -87,7 +90,7 @@ def classify(module: str, ros_index: set) -> str:
     """Return 'stdlib', 'project', 'ros', 'python' or 'unknown' for an import name."""
     if module in sys.stdlib_module_names or module == '__future__':
         return 'stdlib'
-    if module in PROJECT:
+    if module in PROJECT or module in SOURCE_TREE_FIXTURES:
         return 'project'
     if module in KNOWN_ROS or module in ros_index:
         return 'ros'
