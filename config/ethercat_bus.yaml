@@ -39,12 +39,12 @@ pdo_templates:
   # 19-bit motor encoder, Harmonic Drive 100:1, 5 Nm nominal output torque.
   scaling: &scaling {counts_per_rev: 524288, gear_ratio: 100.0, rated_torque_nm: 5.0}
   steer_limits: &steer_limits
-    position_min_rad: -2.9      # keep in line with the steering range of the URDF
-    position_max_rad: 2.9
+    position_min_rad: -1.75     # = steering_range of config/robot_description.yaml
+    position_max_rad: 1.75
     velocity_max_rad_s: 1.5     # also bounds the CSP target step per cycle
     torque_max_nm: 5.0
   wheel_limits: &wheel_limits
-    velocity_max_rad_s: 6.0
+    velocity_max_rad_s: 6.0     # drive limit; wbc_node (config/hardware.yaml) stays below it
     torque_max_nm: 5.0
   sdos: &sdos
     - {index: 0x6072, subindex: 0, type: uint16, value: 1000}  # max torque, per mille

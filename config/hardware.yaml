@@ -31,7 +31,7 @@ wbc_node:
       kappa_rate_max: 1.5
       steering_rate_max: 1.2
       arm_torque_max: [30.5, 30.5, 30.5, 6.8, 6.8, 6.8]
-      drive_torque_max: 20.0
+      drive_torque_max: 5.0          # Nm: the LRU2 wheel drives' nominal output torque (paper Sec. IV)
       wheel_rate_max: 5.0
       mode_switch_v_max: 0.02
     wgc:
