@@ -7,13 +7,21 @@ derive from :class:`ValueError`. Each carries the diagnostics a caller needs
 non-finite entries) as attributes as well as in its message.
 
 The helpers :func:`check_vector`, :func:`check_matrix`, :func:`check_finite`
-and :func:`check_scalar` are meant for per-cycle use: on valid input they cost
-one ``np.asarray`` plus one ``np.isfinite(...).all()`` and one copy.
+and :func:`check_scalar` are meant for per-cycle use: on a valid float64
+array they cost one copy and a finiteness test (the sum of a small array is
+finite exactly when every entry is, unless it overflows, in which case the
+entries are tested one by one).
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+
+_F64 = np.dtype(np.float64)
+_SUM_TEST_MAX = 64
+"""Largest size whose finiteness is tested by summing a Python list."""
 
 
 class RoverWbcError(Exception):
@@ -87,10 +95,22 @@ def _raise_non_finite(name: str, a: np.ndarray) -> None:
 
 
 def _as_float_array(name: str, x) -> np.ndarray:
+    if type(x) is np.ndarray and x.dtype == _F64:
+        return x
     try:
         return np.asarray(x, dtype=np.float64)
     except (TypeError, ValueError) as exc:
         raise ShapeError(name, ('numeric',), (type(x).__name__,)) from exc
+
+
+def _check_all_finite(name: str, a: np.ndarray) -> None:
+    """Raise NonFiniteError if ``a`` holds NaN or infinite entries."""
+    if a.size <= _SUM_TEST_MAX:
+        # A sum of finite numbers is finite unless it overflows; NaN and ±inf propagate.
+        if math.isfinite(sum(a.ravel().tolist())):
+            return
+    if not np.isfinite(a).all():
+        _raise_non_finite(name, a)
 
 
 def check_vector(name: str, x, size: int) -> np.ndarray:
@@ -111,8 +131,7 @@ def check_vector(name: str, x, size: int) -> np.ndarray:
     a = _as_float_array(name, x)
     if a.shape != (size,):
         raise ShapeError(name, (size,), a.shape)
-    if not np.isfinite(a).all():
-        _raise_non_finite(name, a)
+    _check_all_finite(name, a)
     out = a.copy()
     out.flags.writeable = False
     return out
@@ -136,8 +155,7 @@ def check_matrix(name: str, x, shape: tuple) -> np.ndarray:
     a = _as_float_array(name, x)
     if a.shape != tuple(shape):
         raise ShapeError(name, tuple(shape), a.shape)
-    if not np.isfinite(a).all():
-        _raise_non_finite(name, a)
+    _check_all_finite(name, a)
     out = a.copy()
     out.flags.writeable = False
     return out
@@ -151,8 +169,7 @@ def check_finite(name: str, x) -> np.ndarray:
         NonFiniteError: If ``x`` holds NaN or infinite entries.
     """
     a = _as_float_array(name, x)
-    if not np.isfinite(a).all():
-        _raise_non_finite(name, a)
+    _check_all_finite(name, a)
     out = a.copy()
     out.flags.writeable = False
     return out
@@ -165,14 +182,16 @@ def check_scalar(name: str, x) -> float:
         ShapeError: If ``x`` is not a number or a 0-d array.
         NonFiniteError: If ``x`` is NaN or infinite.
     """
-    if isinstance(x, float | int) and not isinstance(x, bool):
+    if type(x) is float:
+        v = x
+    elif isinstance(x, float | int) and not isinstance(x, bool):
         v = float(x)
     else:
         a = _as_float_array(name, x)
         if a.shape != ():
             raise ShapeError(name, (), a.shape)
         v = float(a)
-    if not np.isfinite(v):
+    if not math.isfinite(v):
         raise NonFiniteError(name, ((),))
     return v
 

@@ -81,6 +81,43 @@ def arc_displacement(twist_body, dt: float) -> np.ndarray:
     return np.array([s * vx - c * vy, c * vx + s * vy, a])
 
 
+_F64 = np.dtype(np.float64)
+_EYE3 = read_only(np.eye(3))
+
+
+def _floats(name: str, x, size: int) -> list:
+    """Return ``x`` (shape ``(size,)``, finite) as a list of floats.
+
+    Same errors as :func:`~rover_wbc.exceptions.check_vector`; a float64
+    array of the right shape (the 1 kHz callers' case) skips the copy.
+    """
+    if type(x) is np.ndarray and x.dtype == _F64 and x.shape == (size,):
+        out = x.tolist()
+        if math.isfinite(sum(out)):
+            return out
+    # Other types, or a NaN/inf entry (or a finite sum that overflowed): full check.
+    return check_vector(name, x, size).tolist()
+
+
+def _scalar(name: str, x) -> float:
+    """Return ``x`` as a finite float (a plain float is accepted without the generic check)."""
+    if type(x) is float and math.isfinite(x):
+        return x
+    return check_scalar(name, x)
+
+
+def _frozen_estimate(stamp, pose, twist, cov, twist_cov, distance) -> OdometryEstimate:
+    """Build an OdometryEstimate from fresh arrays (read-only) without re-validation."""
+    for a in (pose, twist, cov, twist_cov):
+        a.flags.writeable = False
+    est = object.__new__(OdometryEstimate)
+    est.__dict__.update(  # frozen dataclass: bypass __setattr__ once
+        stamp=stamp, pose_odom=pose, twist_body=twist, pose_covariance=cov,
+        twist_covariance=twist_cov, distance=distance,
+    )
+    return est
+
+
 class WheelOdometry:
     """Integrates the wheel-measured body twist into the platform pose in ``odom``.
 
@@ -120,6 +157,29 @@ class WheelOdometry:
         self._k_rot = float(k_rot)
         self._k_yaw = float(k_yaw)
         self._floor2 = float(twist_noise_floor) ** 2
+        # The 8x3 fit of SteeringKinematics.fit_body_twist, written out per wheel. Its normal
+        # matrix MᵀM does not depend on the steering angles (cos² + sin² = 1 in every row pair):
+        # [[n, 0, −Σl_y], [0, n, Σl_x], [−Σl_y, Σl_x, Σ(l_x² + l_y²)]] with n = 4 wheels,
+        # so its inverse (the twist covariance per unit variance) is computed once.
+        lx = [float(v) for v in kinematics.l_x]
+        ly = [float(v) for v in kinematics.l_y]
+        self._wheels = tuple(zip(lx, ly, strict=True))
+        self._radius = float(kinematics.wheel_radius)
+        nw = float(len(lx))
+        normal = np.array([
+            [nw, 0.0, -sum(ly)],
+            [0.0, nw, sum(lx)],
+            [-sum(ly), sum(lx), sum(a * a + b * b for a, b in self._wheels)],
+        ])
+        inv = np.linalg.inv(normal)
+        self._normal_inv = read_only(0.5 * (inv + inv.T))
+        self._ni = tuple(self._normal_inv.ravel().tolist())
+        self._dof = 2 * len(lx) - 3
+        # A subclass may redefine the fit: then update() calls it (general path).
+        self._fast_fit = (
+            type(kinematics).fit_body_twist is SteeringKinematics.fit_body_twist
+            and len(lx) == 4
+        )
         self._stamp: float | None = None
         self.reset()
 
@@ -139,15 +199,20 @@ class WheelOdometry:
         """
         pose = check_vector('pose_odom', pose_odom, 3)
         if covariance is None:
-            cov = np.zeros((3, 3))
+            cov = (0.0,) * 6
         else:
-            cov = np.array(check_matrix('covariance', covariance, (3, 3)))
-            if not np.allclose(cov, cov.T, atol=1e-12):
+            c = np.array(check_matrix('covariance', covariance, (3, 3)))
+            if not np.allclose(c, c.T, atol=1e-12):
                 raise ConfigError('covariance: must be symmetric')
-        self._pose = np.array(pose)
-        self._cov = cov
-        self._twist = np.zeros(3)
-        self._twist_cov = np.eye(3) * self._floor2
+            c = (0.5 * (c + c.T)).tolist()
+            cov = (c[0][0], c[0][1], c[0][2], c[1][1], c[1][2], c[2][2])
+        self._x, self._y, self._th = pose.tolist()
+        self._P = cov
+        """Pose covariance, upper triangle (p00, p01, p02, p11, p12, p22)."""
+        self._twist = (0.0, 0.0, 0.0)
+        self._sigma2 = self._floor2
+        self._twist_cov_unit = _EYE3
+        """Twist covariance = σ²·(this): (MᵀM)⁻¹ after a fit, I after a reset."""
         self._distance = 0.0
         self._stamp = None if stamp is None else check_scalar('stamp', stamp)
 
@@ -158,6 +223,9 @@ class WheelOdometry:
         interval since the previous call (zero-order hold of the newest
         sample). The first call after construction or a reset without stamp
         only sets the time base.
+
+        The fit is that of :meth:`SteeringKinematics.fit_body_twist`, written
+        with plain floats (it runs at 1 kHz; a test checks both agree).
 
         Args:
             stamp: Time of the measurements, s; must not decrease.
@@ -171,21 +239,60 @@ class WheelOdometry:
             ShapeError, NonFiniteError: On malformed measurements.
             ConfigError: If ``stamp`` goes backwards.
         """
-        stamp = check_scalar('stamp', stamp)
-        fit = self._kin.fit_body_twist(steering_angles, wheel_rates)
-        dof = fit.residual.size - 3
-        sigma2 = max(float(fit.residual @ fit.residual) / dof, self._floor2)
-        self._twist = np.array(fit.twist_body)
-        self._twist_cov = sigma2 * np.linalg.inv(fit.normal_matrix)
+        self.advance(stamp, steering_angles, wheel_rates)
+        return self.estimate
+
+    def advance(self, stamp: float, steering_angles, wheel_rates) -> None:
+        """Do what :meth:`update` does without building the estimate (read :attr:`estimate`).
+
+        For 1 kHz callers that read the estimate less often than they integrate.
+
+        Raises:
+            ShapeError, NonFiniteError: On malformed measurements.
+            ConfigError: If ``stamp`` goes backwards.
+        """
+        stamp = _scalar('stamp', stamp)
+        if self._fast_fit:
+            phi = _floats('angles', steering_angles, 4)
+            self._fit(phi, _floats('wheel_rates', wheel_rates, 4))
+        else:
+            fit = self._kin.fit_body_twist(steering_angles, wheel_rates)
+            dof = fit.residual.size - 3
+            self._sigma2 = max(float(fit.residual @ fit.residual) / dof, self._floor2)
+            inv = np.linalg.inv(fit.normal_matrix)
+            self._twist_cov_unit = 0.5 * (inv + inv.T)
+            self._twist = tuple(fit.twist_body.tolist())
         if self._stamp is None:
             self._stamp = stamp
-            return self.estimate
+            return
         dt = stamp - self._stamp
         if dt < 0.0:
             raise ConfigError(f'stamp: went backwards by {-dt} s ({self._stamp} -> {stamp})')
         self._stamp = stamp
         self._integrate(self._twist, dt)
-        return self.estimate
+
+    def _fit(self, phi: list, w: list) -> None:
+        """Least-squares body twist of the 4 rolling and 4 no-slip rows (eq. 56); residual."""
+        r = self._radius
+        cs = [(math.cos(p), math.sin(p)) for p in phi]
+        g0 = g1 = g2 = 0.0
+        for (c, s), (lx, ly), wi in zip(cs, self._wheels, w, strict=True):
+            b = r * wi
+            g0 += c * b
+            g1 += s * b
+            g2 += (lx * s - ly * c) * b
+        n = self._ni
+        vx = n[0] * g0 + n[1] * g1 + n[2] * g2
+        vy = n[3] * g0 + n[4] * g1 + n[5] * g2
+        om = n[6] * g0 + n[7] * g1 + n[8] * g2
+        rr = 0.0
+        for (c, s), (lx, ly), wi in zip(cs, self._wheels, w, strict=True):
+            e_roll = r * wi - (c * vx + s * vy + (lx * s - ly * c) * om)
+            e_slip = -s * vx + c * vy + (lx * c + ly * s) * om
+            rr += e_roll * e_roll + e_slip * e_slip
+        self._twist = (vx, vy, om)
+        self._sigma2 = max(rr / self._dof, self._floor2)
+        self._twist_cov_unit = self._normal_inv
 
     def integrate_twist(self, stamp: float, twist_body) -> OdometryEstimate:
         """Integrate a known body twist (vx, vy, ω) held since the previous stamp.
@@ -193,9 +300,8 @@ class WheelOdometry:
         For callers that already have the twist (e.g. a simulator); same
         rules as :meth:`update`. The twist covariance is left unchanged.
         """
-        stamp = check_scalar('stamp', stamp)
-        twist = check_vector('twist_body', twist_body, 3)
-        self._twist = np.array(twist)
+        stamp = _scalar('stamp', stamp)
+        self._twist = tuple(_floats('twist_body', twist_body, 3))
         if self._stamp is None:
             self._stamp = stamp
             return self.estimate
@@ -206,33 +312,54 @@ class WheelOdometry:
         self._integrate(self._twist, dt)
         return self.estimate
 
-    def _integrate(self, twist: np.ndarray, dt: float) -> None:
-        d_body = arc_displacement(twist, dt)
-        th = self._pose[2]
+    def _integrate(self, twist: tuple, dt: float) -> None:
+        """Exact arc update of the pose and the covariance propagation (module docstring).
+
+        P ← F P Fᵀ + G Q Gᵀ with F = [[1, 0, −Δy], [0, 1, Δx], [0, 0, 1]] (Jacobian
+        w.r.t. the previous pose), G = R(θ) ⊕ 1 and Q = diag(k_t·Δs, k_t·Δs, q_θ):
+        G Q Gᵀ = Q because Q's translational block is isotropic. Written out on
+        the upper triangle of P.
+        """
+        vx, vy, w = twist
+        a = w * dt
+        if abs(a) < 1e-4:  # as arc_displacement
+            sa = dt * (1.0 - a * a / 6.0)
+            ca = dt * a * (0.5 - a * a / 24.0)
+        else:
+            sa = math.sin(a) / w
+            ca = (1.0 - math.cos(a)) / w
+        bx = sa * vx - ca * vy
+        by = ca * vx + sa * vy
+        th = self._th
         c, s = math.cos(th), math.sin(th)
-        dx = c * d_body[0] - s * d_body[1]
-        dy = s * d_body[0] + c * d_body[1]
-        # Jacobian of the pose update w.r.t. the previous pose.
-        F = np.array([[1.0, 0.0, -dy], [0.0, 1.0, dx], [0.0, 0.0, 1.0]])
-        ds = math.hypot(twist[0], twist[1]) * dt
-        dth = abs(d_body[2])
-        q_body = np.diag(
-            [self._k_trans * ds, self._k_trans * ds, self._k_rot * ds + self._k_yaw * dth]
+        dx = c * bx - s * by
+        dy = s * bx + c * by
+        ds = math.hypot(vx, vy) * dt
+        q1 = self._k_trans * ds
+        q3 = self._k_rot * ds + self._k_yaw * abs(a)
+        p00, p01, p02, p11, p12, p22 = self._P
+        self._P = (
+            p00 - 2.0 * dy * p02 + dy * dy * p22 + q1,
+            p01 - dy * p12 + dx * (p02 - dy * p22),
+            p02 - dy * p22,
+            p11 + 2.0 * dx * p12 + dx * dx * p22 + q1,
+            p12 + dx * p22,
+            p22 + q3,
         )
-        G = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-        self._cov = F @ self._cov @ F.T + G @ q_body @ G.T
-        self._pose = self._pose + np.array([dx, dy, d_body[2]])
+        self._x += dx
+        self._y += dy
+        self._th = th + a
         self._distance += ds
 
     @property
     def estimate(self) -> OdometryEstimate:
         """The current estimate (copies, read-only)."""
-        cov = 0.5 * (self._cov + self._cov.T)
-        return OdometryEstimate(
-            stamp=float('nan') if self._stamp is None else self._stamp,
-            pose_odom=read_only(self._pose.copy()),
-            twist_body=read_only(self._twist.copy()),
-            pose_covariance=read_only(cov),
-            twist_covariance=read_only(0.5 * (self._twist_cov + self._twist_cov.T)),
-            distance=self._distance,
+        p00, p01, p02, p11, p12, p22 = self._P
+        return _frozen_estimate(
+            float('nan') if self._stamp is None else self._stamp,
+            np.array((self._x, self._y, self._th)),
+            np.array(self._twist),
+            np.array((p00, p01, p02, p01, p11, p12, p02, p12, p22)).reshape(3, 3),
+            self._sigma2 * self._twist_cov_unit,
+            self._distance,
         )

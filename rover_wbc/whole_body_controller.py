@@ -55,11 +55,13 @@ from rover_wbc.whole_body_model import WholeBodyModel
 
 
 def _command_is_finite(cmd: WholeBodyCommand) -> bool:
-    total = np.concatenate((
+    # A sum of floats is finite only if every term is (an overflow of finite terms is
+    # checked entry by entry).
+    values = np.concatenate((
         cmd.steering_angles, cmd.steering_rates, cmd.wheel_torques, cmd.wheel_rates,
         cmd.arm_torques,
-    )).sum()
-    return math.isfinite(float(total))
+    ))
+    return math.isfinite(sum(values.tolist())) or bool(np.isfinite(values).all())
 
 
 class WholeBodyController:

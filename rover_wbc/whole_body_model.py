@@ -179,9 +179,10 @@ class WholeBodyModel:
     def update(self, q, q_dot) -> None:
         """Run the forward pass for the state (q, q̇) and cache every quantity.
 
-        One call per control cycle: joint Jacobians and their time variation
-        (with forward kinematics), the end-effector frame, CRBA, the Coriolis
-        matrix and gravity.
+        One call per control cycle: CRBA, the Coriolis matrix (its forward pass
+        gives the joint Jacobians and their time variation, with forward
+        kinematics), the end-effector frame, its Jacobian and Jacobian time
+        variation, and gravity.
 
         Args:
             q: Coordinates (9,): x, y (m), θ (rad) in odom, arm angles (rad).
@@ -193,26 +194,44 @@ class WholeBodyModel:
         """
         q = _check_state_vector('q', q)
         q_dot = _check_state_vector('q_dot', q_dot)
+        self._update_trusted(q, q_dot)
+
+    def _update_trusted(self, q: np.ndarray, q_dot: np.ndarray) -> None:
+        """:meth:`update` for vectors already validated: float64, shape (9,), finite.
+
+        The control laws call it with the arrays of a :class:`~rover_wbc.robot_state.RobotState`,
+        which were checked when the state was built (validation at the boundary only).
+        """
+        ql = q.tolist()
+        qdl = q_dot.tolist()
         self._q[:] = q
         self._q_dot[:] = q_dot
+        self._q_list = ql
+        self._q_dot_list = qdl
         qp = self._q_pin
-        self._fill_q_pin(q, qp)
-        c = qp[2]
-        s = qp[3]
+        th = ql[2]
+        c = math.cos(th)
+        s = math.sin(th)
+        if self._arm_contiguous:
+            qp[:] = [ql[0], ql[1], c, s, *ql[3:]]
+        else:
+            self._fill_q_pin(q, qp)
+        xd = qdl[0]
+        yd = qdl[1]
+        nul = [c * xd + s * yd, -s * xd + c * yd, *qdl[2:]]
+        self._nu_list = nul
         nu = self._nu
-        xd = float(q_dot[0])
-        yd = float(q_dot[1])
-        nu[0] = c * xd + s * yd
-        nu[1] = -s * xd + c * yd
-        nu[2:] = q_dot[2:]
-        model, data = self._model, self._data
-        pin.computeJointJacobiansTimeVariation(model, data, qp, nu)
-        pin.updateFramePlacement(model, data, self._ee_id)
-        self._J = pin.getFrameJacobian(model, data, self._ee_id, _LWA)
-        self._J_dot = pin.getFrameJacobianTimeVariation(model, data, self._ee_id, _LWA)
+        nu[:] = nul
+        model, data, fid = self._model, self._data, self._ee_id
         self._M = pin.crba(model, data, qp)
+        # The Coriolis pass also leaves the joint placements, velocities, Jacobians and their
+        # time variation in data (what computeJointJacobiansTimeVariation computes), and the
+        # frame Jacobian getters update data.oMf[fid]: test_update_equals_the_reference_calls
+        # checks this against the separate calls, bit for bit.
         pin.computeCoriolisMatrix(model, data, qp, nu)
         self._C = data.C
+        self._J = pin.getFrameJacobian(model, data, fid, _LWA)
+        self._J_dot = pin.getFrameJacobianTimeVariation(model, data, fid, _LWA)
         self._g = pin.computeGeneralizedGravity(model, data, qp)
         oMf = data.oMf[self._ee_id]
         self._p_ee = oMf.translation

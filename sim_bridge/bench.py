@@ -9,7 +9,9 @@ to skip the ROS part). Prints, for the plant alone (ROS-free):
   controller in the same process does),
 * on soil (rolling resistance and grousers),
 
-with bare ``mj_step`` calls on the same model as a reference,
+with bare ``mj_step`` calls on the same model as a reference (the ceiling;
+the script also prints each plant row's Python overhead per control period
+over those bare calls),
 
 and, inside the sim_bridge node (a separate process; real DDS in a private
 ROS domain):
@@ -175,6 +177,7 @@ def main(argv=None) -> int:
           f'(on {os.cpu_count()} CPUs)')
     print(f'{"case":58s} {"wall":>8s} {"CPU":>8s}   real-time factor')
     wall, cpu = mujoco_rtf(seconds)
+    mj_cpu = cpu
     print(f'{"MuJoCo mj_step alone (reference: no Python at all)":58s} {wall:8.1f} {cpu:8.1f}')
     rows = [
         ('plant alone: physics + actuator models (odometry off)',
@@ -184,10 +187,17 @@ def main(argv=None) -> int:
         ('plant alone: soil (rolling resistance, grousers)', PlantConfig(terrain=SOIL), False),
     ]
     results = {}
+    cpu_rtf = {}
     for name, config, read in rows:
         wall, cpu = plant_rtf(config, seconds, read)
         results[name] = wall
+        cpu_rtf[name] = cpu
         print(f'{name:58s} {wall:8.1f} {cpu:8.1f}')
+    period = PlantConfig().control_period
+    print('Python overhead over the bare mj_step calls, per control period (CPU time):')
+    for name, cpu in cpu_rtf.items():
+        extra = (period / cpu - period / mj_cpu) * 1e6
+        print(f'  {name:56s} {extra:8.1f} us')
     if not args.no_node:
         for mode, name in (('realtime', 'node: free-running (realtime mode, factor 100 asked)'),
                            ('lockstep', 'node: lockstep with a trivial responder')):

@@ -66,7 +66,7 @@ def _quat_to_matrix(q_wxyz: np.ndarray) -> np.ndarray:
 
 
 def _yaw_of_quat(q_wxyz: np.ndarray) -> float:
-    w, x, y, z = q_wxyz
+    w, x, y, z = q_wxyz.tolist()
     return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
 
 
@@ -130,6 +130,9 @@ class RoverPlant:
         self._kd_arm = np.array(config.arm_hold_damping)
         self._effort = np.array(self._rm.effort_limit)
         self._n0 = self._rm.total_mass * GRAVITY / 4.0
+        self._geom_wheel = self._rm.geom_wheel.tolist()
+        self._ft_force = np.zeros(3)
+        self._ft_zero = np.zeros(3)
         self._dt = config.control_period
         self._substeps = config.substeps
 
@@ -544,7 +547,7 @@ class RoverPlant:
         # Drives.
         if self._drive_mode is PlatformMode.VELOCITY:
             w_cmd = self._drive_rate_cmd
-            w = d.qvel[self._drive_dofs].tolist()
+            w = d.qvel.take(self._drive_dofs).tolist()
             integral = self._drive_int
             gain = self._ki_d * dt
             lim = self._drive_limit_value
@@ -583,25 +586,26 @@ class RoverPlant:
         self._qfrc_dirty = True
         terrain = self._terrain
         if self._terrain_active:
-            normal = self._normal_forces()
-            w = d.qvel[self._drive_dofs]
-            tau = np.zeros(4)
+            # Per wheel in plain floats (4 values; numpy calls cost more than the arithmetic).
+            normal = self._normal_forces().tolist()
+            tau = [0.0] * 4
             if terrain.rolling_resistance > 0.0:
-                tau -= (
-                    terrain.rolling_resistance
-                    * normal
-                    * self._wheel_radius
-                    * np.tanh(w / terrain.rolling_resistance_rate)
-                )
+                w = d.qvel.take(self._drive_dofs).tolist()
+                k = terrain.rolling_resistance
+                r = self._wheel_radius
+                rate = terrain.rolling_resistance_rate
+                tau = [t - k * n * r * math.tanh(wi / rate) for t, n, wi in zip(tau, normal, w)]
             if terrain.has_grousers:
-                ripple = (normal / self._n0) * np.sin(
-                    terrain.grouser_count * d.qpos[self._drive_qadr] + self._grouser_phase
-                )
-                tau += terrain.grouser_torque_amplitude * ripple
+                angle = d.qpos.take(self._drive_qadr).tolist()
+                count, n0 = terrain.grouser_count, self._n0
+                ripple = [(n / n0) * math.sin(count * a + ph)
+                          for n, a, ph in zip(normal, angle, self._grouser_phase.tolist())]
+                amp = terrain.grouser_torque_amplitude
+                tau = [t + amp * rp for t, rp in zip(tau, ripple)]
                 if terrain.grouser_force_amplitude > 0.0:
-                    zero = np.zeros(3)
+                    force, zero = self._ft_force, self._ft_zero
                     for i, body in enumerate(self._rm.wheel_bodies):
-                        force = np.array([0.0, 0.0, terrain.grouser_force_amplitude * ripple[i]])
+                        force[2] = terrain.grouser_force_amplitude * ripple[i]
                         mujoco.mj_applyFT(m, d, force, zero, d.xpos[body], int(body), qfrc)
             qfrc[self._drive_dofs] += tau
         if self._wrenches:
@@ -614,23 +618,26 @@ class RoverPlant:
     def _normal_forces(self) -> np.ndarray:
         """Return the normal contact force on each wheel (last physics step), N, shape (4,)."""
         d = self._d
-        normal = np.zeros(4)
+        normal = [0.0] * 4
         if d.ncon:
             contact = d.contact
-            wheel = self._rm.geom_wheel[contact.geom].max(axis=1)
-            adr = contact.efc_address
-            ok = (wheel >= 0) & (adr >= 0)
-            if ok.any():
-                normal = np.bincount(wheel[ok], weights=d.efc_force[adr[ok]], minlength=4)
+            gw = self._geom_wheel
+            f = d.efc_force
+            # Summed in contact order, as np.bincount would.
+            for (g1, g2), adr in zip(contact.geom.tolist(), contact.efc_address.tolist()):
+                w = gw[g1] if gw[g1] > gw[g2] else gw[g2]
+                if w >= 0 and adr >= 0:
+                    normal[w] += float(f[adr])
+        normal = np.array(normal)
         self._normal = normal
         return normal
 
     def _measure(self) -> None:
         """Sample the joint sensors (with noise) and update the wheel odometry."""
         d, cfg = self._d, self._config
-        q = d.qpos[self._qadr].copy()
-        v = d.qvel[self._dadr].copy()
-        e = d.qfrc_actuator[self._dadr].copy()
+        q = d.qpos.take(self._qadr)  # take: a fresh copy
+        v = d.qvel.take(self._dadr)
+        e = d.qfrc_actuator.take(self._dadr)
         if cfg.noise_joint_position > 0.0:
             q += cfg.noise_joint_position * self._rng.standard_normal(14)
         if cfg.noise_joint_velocity > 0.0:
@@ -643,7 +650,16 @@ class RoverPlant:
         self._yaw += _wrap(yaw - self._yaw_prev)
         self._yaw_prev = yaw
         if self._steps and self._steps % cfg.odometry_decimation == 0:
-            self._odom_estimate = self._odometry.update(self.time, q[_STEER], v[_DRIVE])
+            # Integrate now; the estimate is built when a state is read (_odometry_estimate).
+            self._odometry.advance(self.time, q[_STEER], v[_DRIVE])
+            self._odom_estimate = None
+
+    def _odometry_estimate(self):
+        """Return the wheel odometry estimate of the last update (built on first use)."""
+        est = self._odom_estimate
+        if est is None:
+            est = self._odom_estimate = self._odometry.estimate
+        return est
 
     # --- state --------------------------------------------------------------------
 
@@ -679,7 +695,7 @@ class RoverPlant:
             joint_position=read_only(self._meas_q.copy()),
             joint_velocity=read_only(self._meas_v.copy()),
             joint_effort=read_only(self._meas_e.copy()),
-            odometry=self._odom_estimate,
+            odometry=self._odometry_estimate(),
             imu_linear_acceleration=read_only(d.sensordata[a : a + 3].copy()),
             imu_angular_velocity=read_only(d.sensordata[g : g + 3].copy()),
             T_world_base=read_only(T_world_base),
@@ -716,7 +732,7 @@ class RoverPlant:
         q = self._meas_q
         v = self._meas_v
         if source == 'odometry':
-            est = self._odom_estimate
+            est = self._odometry_estimate()
             pose = est.pose_odom
             twist = est.twist_body
         elif source == 'ground_truth':
@@ -727,11 +743,11 @@ class RoverPlant:
             twist = np.array([lin[0], lin[1], d.qvel[5]])
         else:
             raise ConfigError(f"source: expected 'odometry' or 'ground_truth', got {source!r}")
-        c, s = math.cos(pose[2]), math.sin(pose[2])
-        q_full = np.concatenate([pose, q[_ARM]])
-        q_dot = np.concatenate(
-            [[c * twist[0] - s * twist[1], s * twist[0] + c * twist[1], twist[2]], v[_ARM]]
-        )
+        x, y, th = pose.tolist()
+        vx, vy, om = twist.tolist()
+        c, s = math.cos(th), math.sin(th)
+        q_full = np.array([x, y, th, *q[_ARM].tolist()])
+        q_dot = np.array([c * vx - s * vy, s * vx + c * vy, om, *v[_ARM].tolist()])
         state = RobotState(
             stamp=self.time,
             q=q_full,

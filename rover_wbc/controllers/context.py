@@ -37,7 +37,7 @@ from rover_wbc.controllers.wheel_ground_compensation import (
     make_wheel_ground_compensation,
 )
 from rover_wbc.exceptions import ConfigError, InfeasibleError
-from rover_wbc.robot_state import PlatformMode
+from rover_wbc.robot_state import PlatformMode, RobotState
 from rover_wbc.steering_kinematics import SteeringKinematics
 from rover_wbc.whole_body_model import WholeBodyModel
 
@@ -107,6 +107,7 @@ class ControllerContext:
         self.omega_x = np.array(t.omega_x)
         self.omega_x_list = tuple(float(x) for x in t.omega_x)
         self.k_x = np.array(t.k_trans + t.k_rot)
+        self.k_x_list = tuple(self.k_x.tolist())
         self.zeta_x = np.array(t.zeta)
         if len(set(t.zeta)) == 1 and t.zeta[0] == t.zeta_ns:
             self.zeta_x = float(t.zeta[0])  # damping: one ratio for all modes
@@ -117,6 +118,9 @@ class ControllerContext:
         self.x_cols = np.array([0, 1, 2] + [2 + jj for jj in x_joints])
         self.l_ns = np.array(t.l_ns)
         self.g_ns = np.array(t.g_ns)
+        self.l_ns_list = tuple(self.l_ns.tolist())
+        self.g_ns_list = tuple(self.g_ns.tolist())
+        self.ns_q_list = tuple(self.ns_q.tolist())
         self.zeta_ns = t.zeta_ns
         rj = config.regulation.null_space_joint
         k = self.ns_joints.index(rj)
@@ -165,6 +169,18 @@ class ControllerContext:
 
     # ------------------------------------------------------------ shared terms
 
+    def update_model(self, state) -> None:
+        """Run the model's forward pass on the measured state (once per cycle).
+
+        A :class:`RobotState` validated its arrays when it was built, so they
+        are not checked again; any other state object goes through
+        :meth:`WholeBodyModel.update` and its checks.
+        """
+        if type(state) is RobotState:
+            self.model._update_trusted(state.q, state.q_dot)
+        else:
+            self.model.update(state.q, state.q_dot)
+
     def measured_v(self, beta: float, kappa: float, out: np.ndarray) -> np.ndarray:
         """Constraint-consistent velocity v (7,) from the measured ν at ϕ = (β, κ).
 
@@ -199,20 +215,28 @@ class ControllerContext:
     def feedforward(self, ref: PlatformReference, v_ref: np.ndarray, v_ref_dot: np.ndarray):
         """M v̇_ref + C v_ref + g (7,) of eq. 10/37 at ϕ_ref, ϕ̇_ref, in vector form.
 
+        ``v_ref`` and ``v_ref_dot`` (7,) may be arrays or float sequences.
+
         = S_bᵀ(M_ν(S_b v̇_ref + Ṡ_b v_ref) + C_ν S_b v_ref + g_ν), with
-        σ̇_b = (−sin β β̇, cos β β̇, κ̇).
+        σ̇_b = (−sin β β̇, cos β β̇, κ̇). The products with S_b and Ṡ_b (which
+        only mix the first three rows) are written out; one matrix-vector
+        product [M_ν C_ν]·(S_b v̇_ref + Ṡ_b v_ref, S_b v_ref) remains.
         """
         m = self.model
-        Sb = self._set_S(ref.beta, ref.kappa)
-        Sbd = self._Sbd
+        cb, sb = math.cos(ref.beta), math.sin(ref.beta)
+        k = ref.kappa
         bd = ref.beta_dot
-        Sbd[0, 0] = -Sb[1, 0] * bd
-        Sbd[1, 0] = Sb[0, 0] * bd
-        Sbd[2, 0] = ref.kappa_dot
-        f = m.M_nu @ (Sb @ v_ref_dot + Sbd @ v_ref)
-        f += m.C_nu @ (Sb @ v_ref)
+        vl = v_ref.tolist() if isinstance(v_ref, np.ndarray) else list(v_ref)
+        vdl = v_ref_dot.tolist() if isinstance(v_ref_dot, np.ndarray) else list(v_ref_dot)
+        v0, vd0 = vl[0], vdl[0]
+        aw = np.array((
+            cb * vd0 + (-sb * bd) * v0, sb * vd0 + (cb * bd) * v0, k * vd0 + ref.kappa_dot * v0,
+            *vdl[1:], cb * v0, sb * v0, k * v0, *vl[1:],
+        ))
+        f = np.concatenate((m.M_nu, m.C_nu), axis=1) @ aw
         f += m.g_nu
-        return Sb.T @ f
+        fl = f.tolist()
+        return np.array((cb * fl[0] + sb * fl[1] + k * fl[2], *fl[3:]))
 
     def damping_matrix(self, compute) -> np.ndarray:
         """Return H, recomputed by ``compute()`` every ``damping.update_period`` cycles."""
@@ -253,7 +277,7 @@ class ControllerContext:
             InfeasibleError: If τ or the platform reference is not finite (the
                 controller then goes to its safe stop; nothing non-finite is sent).
         """
-        check = float(tau.sum()) + ref.v + ref.beta + ref.kappa + ref.beta_dot + ref.kappa_dot
+        check = sum(tau.tolist()) + ref.v + ref.beta + ref.kappa + ref.beta_dot + ref.kappa_dot
         if not math.isfinite(check):
             raise InfeasibleError('non-finite torque law output or platform reference')
         out = self.interface.command(tau, ref)

@@ -25,6 +25,8 @@ cycle is flagged ``singular``; eq. 43/54 then hold only approximately.
 
 from __future__ import annotations
 
+from operator import sub
+
 import numpy as np
 from scipy.linalg import lapack
 
@@ -92,4 +94,58 @@ def solve_split(
     return u, u_dot, True
 
 
-__all__ = ['NULL_SPACE_WEIGHT', 'RCOND_MIN', 'REGULARIZATION', 'solve_split']
+def solve_split_lists(
+    J: np.ndarray,
+    J_dot: np.ndarray,
+    x_idx: np.ndarray,
+    y_idx: np.ndarray,
+    b,
+    b_dot,
+    r,
+    r_dot,
+) -> tuple[list, list, bool]:
+    """:func:`solve_split` with the vectors as float sequences and the results as lists.
+
+    The controller's per-cycle form (fewer small numpy operations); the same
+    LU and the same fallback, so the results agree with :func:`solve_split`
+    up to rounding (the test suite checks this).
+
+    Args:
+        J, J_dot, x_idx, y_idx: As for :func:`solve_split`.
+        b, b_dot: Task right-hand side and its derivative, 6 floats each.
+        r, r_dot: Null-space values and their derivatives, n − 6 floats each.
+
+    Returns:
+        (u, u_dot, singular) with u, u̇ as lists of n floats.
+    """
+    # J_y r and J_y ṙ in one product (6 x 2).
+    jy_r, jy_rd = (J[:, y_idx] @ np.array((r, r_dot)).T).T.tolist()
+    rhs = list(map(sub, b, jy_r))
+    # dgesv = dgetrf + dgetrs: the LU of J_x and the first solution in one call.
+    lu, piv, ux, info = lapack.dgesv(J[:, x_idx], rhs)
+    d = list(map(abs, lu.diagonal().tolist()))
+    if info != 0 or not min(d) > RCOND_MIN * max(d):
+        u, u_dot, singular = solve_split(
+            J, J_dot, x_idx, y_idx, np.array(b), np.array(b_dot), np.array(r), np.array(r_dot)
+        )
+        return u.tolist(), u_dot.tolist(), singular
+    n = J.shape[1]
+    xs = x_idx.tolist()
+    ys = y_idx.tolist()
+    u = [0.0] * n
+    for k, val in zip(ys, r):
+        u[k] = val
+    for k, val in zip(xs, ux.tolist()):
+        u[k] = val
+    jdu = (J_dot @ np.array(u)).tolist()
+    rhs_d = list(map(sub, map(sub, b_dot, jdu), jy_rd))
+    uxd, _ = lapack.dgetrs(lu, piv, rhs_d)
+    u_dot = [0.0] * n
+    for k, val in zip(ys, r_dot):
+        u_dot[k] = val
+    for k, val in zip(xs, uxd.tolist()):
+        u_dot[k] = val
+    return u, u_dot, False
+
+
+__all__ = ['NULL_SPACE_WEIGHT', 'RCOND_MIN', 'REGULARIZATION', 'solve_split', 'solve_split_lists']

@@ -46,9 +46,10 @@ class Damping(abc.ABC):
         self.config = config
         self._floor = np.full(N_V, config.floor_arm)
         self._floor[0] = config.floor_platform
+        self._floor_matrix = np.diag(self._floor)
 
     def _add_floor(self, H: np.ndarray) -> np.ndarray:
-        H.flat[:: N_V + 1] += self._floor
+        H += self._floor_matrix  # diag(floor): adds the floors on the diagonal only
         return H
 
     @abc.abstractmethod
@@ -128,30 +129,34 @@ class DoubleDiagonalizationDamping(Damping):
         return self._add_floor((B * d) @ B.T)
 
     def task_space(self, M, J_t, k_x, zeta_x, ns_index, g_ns, zeta_ns):
-        """See :meth:`Damping.task_space`: modes of (M, J_tᵀK_xJ_t + Σ G_j e_j e_jᵀ)."""
-        K = J_t.T @ (k_x[:, None] * J_t)
-        for j, g in zip(ns_index, g_ns):
+        """See :meth:`Damping.task_space`: modes of (M, J_tᵀK_xJ_t + Σ G_j e_j e_jᵀ).
+
+        One LAPACK call (``dsygvd``: Cholesky M = LLᵀ, then the eigen-decomposition
+        of L⁻¹KL⁻ᵀ) gives λ and the M-orthonormal mode shapes Φ (ΦᵀMΦ = I,
+        ΦᵀKΦ = diag(λ)); then Q = MΦ satisfies QQᵀ = M and Q diag(λ) Qᵀ = K.
+        """
+        K = (J_t.T * k_x) @ J_t
+        for j, g in zip(ns_index, g_ns.tolist() if hasattr(g_ns, 'tolist') else g_ns):
             K[j, j] += g
-        L, info = lapack.dpotrf(M, lower=1)
-        if info != 0:
-            raise InfeasibleError(f'damping: M is not positive definite (dpotrf info {info})')
-        # dtrtri + matmul rather than dtrtrs: OpenBLAS threads dtrsm even at this size.
-        Linv, info = lapack.dtrtri(L, lower=1)
-        Kt = Linv @ K @ Linv.T
-        lam, V, info = lapack.dsyevd(Kt)
+        # K.T is K (symmetric) in Fortran order: LAPACK works on it in place, without a copy.
+        lam, phi, info = lapack.dsygvd(K.T, M, overwrite_a=1)
+        if info > N_V:
+            raise InfeasibleError(
+                f'damping: M is not positive definite (dpotrf info {info - N_V})'
+            )
         if info != 0:
             raise InfeasibleError(f'damping: eigen-decomposition failed (info {info})')
-        B = L @ V  # Q of ref. [40]: Q Qᵀ = M, Q diag(λ) Qᵀ = K
-        if isinstance(zeta_x, float):
-            zeta = zeta_x  # one ratio for every mode
-        else:
-            # Mode shapes φ = L⁻ᵀV; energy of mode i per task axis and null-space joint.
-            phi = Linv.T @ V
+        B = M @ phi  # Q of ref. [40]: Q Qᵀ = M, Q diag(λ) Qᵀ = K
+        if not isinstance(zeta_x, float):
+            # Energy of mode i (shape φ_i) per task axis and null-space joint.
             e_task = k_x[:, None] * (J_t @ phi) ** 2
             e_ns = np.array([g * phi[j] ** 2 for j, g in zip(ns_index, g_ns)]).reshape(-1, 7)
             zetas = np.concatenate((zeta_x, np.full(len(ns_index), zeta_ns)))
             zeta = zetas[np.argmax(np.vstack((e_task, e_ns)), axis=0)]
-        d = 2.0 * zeta * np.sqrt(np.maximum(lam, 0.0))
+            d = 2.0 * zeta * np.sqrt(np.maximum(lam, 0.0))
+            return self._add_floor((B * d) @ B.T)
+        z2 = 2.0 * zeta_x
+        d = np.array([z2 * math.sqrt(max(x, 0.0)) for x in lam.tolist()])
         return self._add_floor((B * d) @ B.T)
 
 

@@ -64,7 +64,7 @@ class JointSpaceTracking(WholeBodyLaw):
         """See :meth:`WholeBodyLaw.step` (reference: a JointReference)."""
         ctx = self.ctx
         model = ctx.model
-        model.update(state.q, state.q_dot)
+        ctx.update_model(state)
         q, qd = model.q, model.q_dot
         qt = wrap_errors(q - reference.q, ctx.wrap_mask)
         qtd = qd - reference.q_dot

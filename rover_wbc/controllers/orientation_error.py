@@ -40,6 +40,11 @@ def rotation_vector(R) -> tuple:
         R: Rotation matrix (3x3, numpy array or nested sequence).
     """
     r = R.ravel().tolist() if hasattr(R, 'ravel') else [x for row in R for x in row]
+    return rotation_vector_flat(r)
+
+
+def rotation_vector_flat(r) -> tuple:
+    """Return log(R) as :func:`rotation_vector` does, for R given row-major as 9 floats."""
     r00, r01, r02, r10, r11, r12, r20, r21, r22 = r
     c = 0.5 * (r00 + r11 + r22 - 1.0)
     c = 1.0 if c > 1.0 else (-1.0 if c < -1.0 else c)
@@ -134,8 +139,10 @@ def left_jacobian_dot_times(e, e_dot, x, coeffs=None) -> tuple:
     eex = cross(e, ex)
     ed_ex = cross(e_dot, ex)
     e_edx = cross(e, edx)
-    return tuple(
-        a_dot * ex[i] + a * edx[i] + b_dot * eex[i] + b * (ed_ex[i] + e_edx[i]) for i in range(3)
+    return (
+        a_dot * ex[0] + a * edx[0] + b_dot * eex[0] + b * (ed_ex[0] + e_edx[0]),
+        a_dot * ex[1] + a * edx[1] + b_dot * eex[1] + b * (ed_ex[1] + e_edx[1]),
+        a_dot * ex[2] + a * edx[2] + b_dot * eex[2] + b * (ed_ex[2] + e_edx[2]),
     )
 
 
@@ -147,4 +154,5 @@ __all__ = [
     'left_jacobian_inverse_transpose_times',
     'left_jacobian_times',
     'rotation_vector',
+    'rotation_vector_flat',
 ]

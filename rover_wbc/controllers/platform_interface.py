@@ -44,6 +44,10 @@ class PlatformOutput(NamedTuple):
     tau_v_applied: float
 
 
+_BRANCHES = tuple((k * math.pi, k % 2 == 0) for k in (-2, -1, 0, 1, 2))
+"""Candidate branches φ_raw + kπ of the steering angle: (kπ, whether k is even)."""
+
+
 def _unchecked_command(angles, rates, mode, torques, wheel_rates, arm, saturated):
     """Build a WholeBodyCommand from fresh finite float arrays without re-validation."""
     for value in (angles, rates, torques, wheel_rates, arm):
@@ -88,6 +92,7 @@ class PlatformInterface(abc.ABC):
         self._drive_max = min(limits.drive_torque_max, geo.drive_torque_limit)
         self._wheel_rate_max = min(limits.wheel_rate_max, geo.wheel_rate_limit)
         self._arm_max = np.asarray(limits.arm_torque_max, dtype=float)
+        self._arm_max_list = tuple(self._arm_max.tolist()) if self._arm_max.ndim == 1 else ()
         self._lx = tuple(float(p[0]) for p in geo.wheel_positions)
         self._ly = tuple(float(p[1]) for p in geo.wheel_positions)
         self._lo, self._hi = geo.steering_range
@@ -111,6 +116,7 @@ class PlatformInterface(abc.ABC):
         beta, kappa, bd, kd = ref.beta, ref.kappa, ref.beta_dot, ref.kappa_dot
         cb, sb = math.cos(beta), math.sin(beta)
         lo, hi, tol, lim = self._lo, self._hi, self._icr_tol, self._rate_max
+        lo_tol, hi_tol = lo - 1e-12, hi + 1e-12
         prev = self.memory.angles
         angles, rolling, rates = [0.0] * 4, [0.0] * 4, [0.0] * 4
         clipped = False
@@ -126,20 +132,20 @@ class PlatformInterface(abc.ABC):
                 rolling[i] = math.cos(a) * cx + math.sin(a) * cy
                 continue
             raw = math.atan2(cy, cx)
-            best, best_dist, best_k = None, math.inf, 0
-            for k in (-2, -1, 0, 1, 2):
-                cand = raw + k * math.pi
-                if cand < lo - 1e-12 or cand > hi + 1e-12:
+            best, best_dist, best_even = None, math.inf, True
+            for offset, even in _BRANCHES:
+                cand = raw + offset
+                if cand < lo_tol or cand > hi_tol:
                     continue
                 dist = abs(cand - ref_i)
-                if dist < best_dist - 1e-12 or (abs(dist - best_dist) <= 1e-12 and k % 2 == 0):
-                    best, best_dist, best_k = cand, dist, k
+                if dist < best_dist - 1e-12 or (even and abs(dist - best_dist) <= 1e-12):
+                    best, best_dist, best_even = cand, dist, even
             if best is None:
                 raise InfeasibleError(
                     f'steering wheel {i}: no branch of {raw:.6f} rad + k*pi inside [{lo}, {hi}]'
                 )
             angles[i] = min(max(best, lo), hi)
-            rolling[i] = -norm if best_k % 2 else norm
+            rolling[i] = norm if best_even else -norm
             n_dot = cb * bd + lx * kd
             d_dot = -sb * bd - ly * kd
             rate = (cx * n_dot - cy * d_dot) / (norm * norm)
@@ -168,8 +174,14 @@ class PlatformInterface(abc.ABC):
 
     def clip_arm(self, tau_arm: np.ndarray) -> tuple[np.ndarray, bool]:
         """Saturate the arm torques per joint; return them and whether any was clipped."""
-        out = np.clip(tau_arm, -self._arm_max, self._arm_max)
-        return out, bool((out != tau_arm).any())
+        t = tau_arm.tolist() if type(tau_arm) is np.ndarray else None
+        lim = self._arm_max_list
+        if t is None or len(t) != len(lim) or not isinstance(t[0], float):
+            out = np.clip(tau_arm, -self._arm_max, self._arm_max)
+            return out, bool((out != tau_arm).any())
+        # Same as np.clip (NaN stays NaN and counts as clipped), in plain floats.
+        out = [(-h if x < -h else (h if x > h else x)) for x, h in zip(t, lim, strict=True)]
+        return np.array(out), out != t or math.isnan(sum(t))
 
     @abc.abstractmethod
     def command(self, tau: np.ndarray, ref: PlatformReference) -> PlatformOutput:

@@ -34,8 +34,8 @@ class PlatformTorqueMode(PlatformInterface):
         if denom < 1e-12:
             raise InfeasibleError('drive torques: all rolling factors vanish; no wheel can drive')
         gain = r * float(tau[0]) / denom
-        torques = [gain * x for x in rho]
-        peak = max(abs(x) for x in torques)
+        torques = [gain * rho[0], gain * rho[1], gain * rho[2], gain * rho[3]]
+        peak = max(abs(torques[0]), abs(torques[1]), abs(torques[2]), abs(torques[3]))
         sat = peak > self._drive_max
         if sat:
             scale = self._drive_max / peak
@@ -44,7 +44,8 @@ class PlatformTorqueMode(PlatformInterface):
                  + torques[3] * rho[3]) / r
         wlim = self._wheel_rate_max
         k = ref.v / r
-        wheel_rates = [min(max(k * x, -wlim), wlim) for x in rho]
+        wheel_rates = [(-wlim if y < -wlim else (wlim if y > wlim else y))
+                       for y in (k * rho[0], k * rho[1], k * rho[2], k * rho[3])]
         arm, arm_sat = self.clip_arm(tau[1:])
         sat = sat or arm_sat
         cmd = _unchecked_command(

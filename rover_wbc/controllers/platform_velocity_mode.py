@@ -35,7 +35,8 @@ class PlatformVelocityMode(PlatformInterface):
         angles, rho, rates, rate_sat = self.steer(ref)
         k = ref.v / self._radius
         wheel_rates = [k * x for x in rho]
-        peak = max(abs(x) for x in wheel_rates)
+        peak = max(abs(wheel_rates[0]), abs(wheel_rates[1]), abs(wheel_rates[2]),
+                   abs(wheel_rates[3]))
         sat = peak > self._wheel_rate_max
         if sat:
             scale = self._wheel_rate_max / peak

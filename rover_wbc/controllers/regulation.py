@@ -61,7 +61,7 @@ class TaskSpaceRegulation(_TaskSpaceLaw):
         """See :meth:`WholeBodyLaw.step` (reference: TaskReference; its twist is ignored)."""
         ctx = self.ctx
         model = ctx.model
-        model.update(state.q, state.q_dot)
+        ctx.update_model(state)
         beta, kappa = ctx.resolver.beta, ctx.resolver.kappa
         err = TaskErrors(ctx, reference, static=True)  # ẋ_des ≡ 0: b = −Ω_x x̃
         j6 = ctx.reg_joint

@@ -145,3 +145,65 @@ def test_heading_is_not_wrapped():
 def test_bad_input_raises_named_errors(call, error):
     with pytest.raises(error):
         call(WheelOdometry(KIN))
+
+
+def _reference_odometry(pose0, cov0, samples):
+    """Run the odometry in matrix form: fit_body_twist, inv(MᵀM), F P Fᵀ + G Q Gᵀ."""
+    k_trans, k_rot, k_yaw, floor2 = 4e-4, 1e-4, 1e-3, 0.005**2
+    pose, cov = np.array(pose0, dtype=float), np.array(cov0, dtype=float)
+    out, t_prev = [], None
+    for t, phi, w in samples:
+        fit = KIN.fit_body_twist(phi, w)
+        sigma2 = max(float(fit.residual @ fit.residual) / 5, floor2)
+        twist_cov = sigma2 * np.linalg.inv(fit.normal_matrix)
+        twist = fit.twist_body
+        if t_prev is not None:
+            d = arc_displacement(twist, t - t_prev)
+            c, s = math.cos(pose[2]), math.sin(pose[2])
+            G = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+            dxy = G[:2, :2] @ d[:2]
+            F = np.array([[1.0, 0.0, -dxy[1]], [0.0, 1.0, dxy[0]], [0.0, 0.0, 1.0]])
+            ds = math.hypot(twist[0], twist[1]) * (t - t_prev)
+            Q = np.diag([k_trans * ds, k_trans * ds, k_rot * ds + k_yaw * abs(d[2])])
+            cov = F @ cov @ F.T + G @ Q @ G.T
+            pose = pose + np.array([dxy[0], dxy[1], d[2]])
+        t_prev = t
+        out.append((pose.copy(), twist, cov.copy(), twist_cov))
+    return out
+
+
+def test_fast_update_equals_the_matrix_form(rng):
+    """update() (plain floats, constant normal matrix) = fit_body_twist and the matrix update."""
+    pose0, cov0 = (0.3, -0.2, 1.0), np.diag([0.01, 0.02, 0.03])
+    odom = WheelOdometry(KIN)
+    odom.reset(pose0, cov0)
+    samples = [(k * 1e-3 + (0.05 if k > 150 else 0.0), rng.uniform(-2.5, 2.5, 4),
+                rng.normal(0.0, 3.0, 4)) for k in range(300)]
+    expected = _reference_odometry(pose0, cov0, samples)
+    for (t, phi, w), (pose, twist, cov, twist_cov) in zip(samples, expected, strict=True):
+        est = odom.update(t, list(phi) if t > 0.2 else phi, w)
+        np.testing.assert_allclose(est.pose_odom, pose, rtol=1e-12, atol=1e-14)
+        np.testing.assert_allclose(est.twist_body, twist, rtol=1e-12, atol=1e-14)
+        np.testing.assert_allclose(est.pose_covariance, cov, rtol=1e-11, atol=1e-16)
+        np.testing.assert_allclose(est.twist_covariance, twist_cov, rtol=1e-11, atol=1e-16)
+        np.testing.assert_array_equal(est.pose_covariance, est.pose_covariance.T)
+        assert not est.pose_odom.flags.writeable and not est.twist_covariance.flags.writeable
+
+
+def test_subclassed_fit_takes_the_general_path(rng):
+    """A kinematics subclass that redefines fit_body_twist is called; results match."""
+    calls = []
+
+    class Counting(SteeringKinematics):
+        def fit_body_twist(self, angles, wheel_rates):
+            calls.append(1)
+            return super().fit_body_twist(angles, wheel_rates)
+
+    fast, general = WheelOdometry(KIN), WheelOdometry(Counting(RoverGeometry()))
+    for k in range(20):
+        phi, w = rng.uniform(-1.0, 1.0, 4), rng.normal(0.0, 2.0, 4)
+        a, b = fast.update(0.01 * k, phi, w), general.update(0.01 * k, phi, w)
+        np.testing.assert_allclose(a.pose_odom, b.pose_odom, rtol=1e-12, atol=1e-15)
+        np.testing.assert_allclose(a.twist_covariance, b.twist_covariance, rtol=1e-11,
+                                   atol=1e-16)
+    assert len(calls) == 20

@@ -188,3 +188,36 @@ def test_model_rejects_bad_description_and_use_before_update(description):
     m = WholeBodyModel(description)
     with pytest.raises(ConfigError, match='update'):
         _ = m.M_nu
+
+
+def test_update_equals_the_reference_calls(wb_model, rng):
+    """update() (fewer pinocchio calls) = the separate calls on a fresh data, bit for bit."""
+    pm, fid = wb_model.pin_model, wb_model.ee_frame_id
+    lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+    data = pm.createData()
+    for _ in range(20):
+        q, qd = random_state(rng)
+        wb_model.update(q, qd)
+        qp, nu = wb_model.pin_configuration(q), wb_model.nu
+        c, s = math.cos(q[2]), math.sin(q[2])
+        np.testing.assert_array_equal(nu[:2], [c * qd[0] + s * qd[1], -s * qd[0] + c * qd[1]])
+        np.testing.assert_array_equal(nu[2:], qd[2:])
+        pin.computeJointJacobiansTimeVariation(pm, data, qp, nu)
+        pin.updateFramePlacement(pm, data, fid)
+        J = pin.getFrameJacobian(pm, data, fid, lwa)
+        J_dot = pin.getFrameJacobianTimeVariation(pm, data, fid, lwa)
+        M = pin.crba(pm, data, qp).copy()
+        pin.computeCoriolisMatrix(pm, data, qp, nu)
+        g = pin.computeGeneralizedGravity(pm, data, qp)
+        np.testing.assert_array_equal(wb_model.J_nu, J)
+        np.testing.assert_array_equal(wb_model.J_dot_nu, J_dot)
+        np.testing.assert_array_equal(wb_model.M_nu, M)
+        np.testing.assert_array_equal(wb_model.C_nu, data.C)
+        np.testing.assert_array_equal(wb_model.g_nu, g)
+        np.testing.assert_array_equal(wb_model.T_odom_ee, data.oMf[fid].homogeneous)
+        np.testing.assert_array_equal(wb_model.q, q)
+        np.testing.assert_array_equal(wb_model.q_dot, qd)
+        # The controller's entry point for already-checked arrays does the same.
+        wb_model._update_trusted(np.array(q), np.array(qd))
+        np.testing.assert_array_equal(wb_model.J_dot_nu, J_dot)
+        np.testing.assert_array_equal(wb_model.C_nu, data.C)
