@@ -180,6 +180,7 @@ class ControllerContext:
             self.model._update_trusted(state.q, state.q_dot)
         else:
             self.model.update(state.q, state.q_dot)
+        self.interfaces[PlatformMode.TORQUE].memory.measured = state.steering_angles.tolist()
 
     def measured_v(self, beta: float, kappa: float, out: np.ndarray) -> np.ndarray:
         """Constraint-consistent velocity v (7,) from the measured ν at ϕ = (β, κ).

@@ -61,19 +61,55 @@ def _unchecked_command(angles, rates, mode, torques, wheel_rates, arm, saturated
     return cmd
 
 
-class SteeringMemory:
-    """The last commanded steering angles, shared by the platform interfaces of one robot.
+ALIGNED_ERROR = 0.10
+"""Steering misalignment (rad, modulo π) up to which the drives get their full command."""
+MISALIGNED_ERROR = 0.35
+"""Steering misalignment (rad, modulo π) from which the drives get no command at all."""
 
-    The wheel-flip hysteresis of eq. 58 starts from them, so both platform
-    modes must see the same ones (bumpless mode switches).
+
+def alignment_gate(commanded, measured) -> float:
+    """Return the factor in [0, 1] that the drive command is scaled by (Assumption 2 check).
+
+    The torque and velocity laws assume ideal steering (Assumption 2,
+    φ ≡ φ(ϕ_ref)). While a wheel is far from its set point - above all while
+    it turns by π to flip into its steering range, which takes π / rate limit
+    seconds - the rolling constraints the laws rely on do not hold and drive
+    torques or rates would push the platform sideways through misaligned
+    wheels. The worst wheel's misalignment e (angle difference modulo π: a
+    flipped wheel on the same line is aligned) gives the factor 1 for
+    e <= ALIGNED_ERROR, 0 for e >= MISALIGNED_ERROR and linear in between.
+    Without a measurement (None) the factor is 1.
+    """
+    if measured is None:
+        return 1.0
+    worst = 0.0
+    for c, m in zip(commanded, measured):
+        e = (c - m) % math.pi
+        e = min(e, math.pi - e)
+        if e > worst:
+            worst = e
+    if worst <= ALIGNED_ERROR:
+        return 1.0
+    if worst >= MISALIGNED_ERROR:
+        return 0.0
+    return (MISALIGNED_ERROR - worst) / (MISALIGNED_ERROR - ALIGNED_ERROR)
+
+
+class SteeringMemory:
+    """The last commanded and measured steering angles, shared by the platform interfaces.
+
+    The wheel-flip hysteresis of eq. 58 starts from the commanded ones, so
+    both platform modes must see the same ones (bumpless mode switches); the
+    measured ones (set every cycle by the controller) feed :func:`alignment_gate`.
     """
 
-    __slots__ = ('angles', 'valid')
+    __slots__ = ('angles', 'valid', 'measured')
 
     def __init__(self) -> None:
         """Start without angles (the branch nearest 0 rad is taken first)."""
         self.angles = [0.0] * 4
         self.valid = False
+        self.measured = None
 
 
 class PlatformInterface(abc.ABC):

@@ -9,6 +9,7 @@ from rover_wbc.controllers.platform_interface import (
     PlatformInterface,
     PlatformOutput,
     _unchecked_command,
+    alignment_gate,
 )
 from rover_wbc.exceptions import InfeasibleError
 from rover_wbc.robot_state import PlatformMode
@@ -20,8 +21,10 @@ class PlatformTorqueMode(PlatformInterface):
     The split τ_w,i = r ρ_i τ_v / Σρ_j² (power balance τ_v = Σ τ_w,i ρ_i / r,
     as :meth:`SteeringKinematics.drive_torques`); when a torque exceeds the
     drive limit all four are scaled by one factor, so the force keeps its
-    direction. The wheel rates of the command are those v_ref implies (for
-    information; the drives do not use them in this mode).
+    direction. While the steering is far from its set point (a wheel flip in
+    progress) the torques are scaled down by :func:`alignment_gate`. The
+    wheel rates of the command are those v_ref implies (for information; the
+    drives do not use them in this mode).
     """
 
     mode = PlatformMode.TORQUE
@@ -33,7 +36,9 @@ class PlatformTorqueMode(PlatformInterface):
         denom = rho[0] * rho[0] + rho[1] * rho[1] + rho[2] * rho[2] + rho[3] * rho[3]
         if denom < 1e-12:
             raise InfeasibleError('drive torques: all rolling factors vanish; no wheel can drive')
-        gain = r * float(tau[0]) / denom
+        # Assumption 2 check: no drive torque through misaligned wheels.
+        gate = alignment_gate(angles, self.memory.measured)
+        gain = gate * r * float(tau[0]) / denom
         torques = [gain * rho[0], gain * rho[1], gain * rho[2], gain * rho[3]]
         peak = max(abs(torques[0]), abs(torques[1]), abs(torques[2]), abs(torques[3]))
         sat = peak > self._drive_max

@@ -17,6 +17,7 @@ from rover_wbc.controllers.platform_interface import (
     PlatformInterface,
     PlatformOutput,
     _unchecked_command,
+    alignment_gate,
 )
 from rover_wbc.robot_state import PlatformMode
 
@@ -25,7 +26,9 @@ class PlatformVelocityMode(PlatformInterface):
     """Wheel rates v_ref·ρ_i/r from the steering solution; arm torques by eq. 33.
 
     If a wheel rate exceeds the limit all four are scaled by one factor, so
-    the platform still moves along the commanded path (only slower).
+    the platform still moves along the commanded path (only slower); while
+    the steering is far from its set point (a wheel flip in progress) the
+    rates are scaled down by :func:`alignment_gate`.
     """
 
     mode = PlatformMode.VELOCITY
@@ -33,7 +36,8 @@ class PlatformVelocityMode(PlatformInterface):
     def command(self, tau: np.ndarray, ref: PlatformReference) -> PlatformOutput:
         """See :meth:`PlatformInterface.command`; ``tau[0]`` is ignored."""
         angles, rho, rates, rate_sat = self.steer(ref)
-        k = ref.v / self._radius
+        # Assumption 2 check: no wheel rates through misaligned wheels.
+        k = alignment_gate(angles, self.memory.measured) * ref.v / self._radius
         wheel_rates = [k * x for x in rho]
         peak = max(abs(wheel_rates[0]), abs(wheel_rates[1]), abs(wheel_rates[2]),
                    abs(wheel_rates[3]))
