@@ -24,16 +24,13 @@ MARGIN = 1.25
 """Margin on the full-run figures: 25 % for the different end of the shortened reference."""
 
 FULL = {
-    # Full runs of docs/experiments.md ("Results", 2026-12-13), ground truth, m and rad.
+    # Full runs of docs/experiments.md ("Results", 2026-12-13 10:13 UTC), ground truth,
+    # default seed 0, in m and rad.
     'exp1 soil': {'max_x_m': 0.0637, 'max_y_m': 0.0187, 'max_theta_rad': 0.0556},
-    # The full torque run runs away after a simultaneous wheel flip at t = 7.4 s (a
-    # controller issue, docs/experiments.md "Findings"; max 12 m); its maxima before the
-    # flip (t <= 7.3 s) are used. The 10 s short run's shortened reference stops before.
-    'exp2 torque': {'max_trans_m': 0.0615, 'max_rot_rad': 0.165},
-    'exp2 velocity': {'max_trans_m': 0.0790, 'max_rot_rad': 0.223},
-    # Exp. 3 on soil: the whole line (max 65.9 cm, the platform sticks in the soil), and
-    # the peak end-effector error of push (a).
-    'exp3 torque': {'max_trans_m': 0.659, 'max_rot_rad': 0.778, 'peak_trans_a_m': 0.0813},
+    'exp2 torque': {'max_trans_m': 0.1073, 'max_rot_rad': 0.3318},
+    'exp2 velocity': {'max_trans_m': 0.0873, 'max_rot_rad': 0.1123},
+    # Exp. 3 on soil: the whole line, and the peak end-effector error of push (a).
+    'exp3 torque': {'max_trans_m': 0.400, 'max_rot_rad': 0.7054, 'peak_trans_a_m': 0.0813},
 }
 
 
