@@ -282,7 +282,12 @@ class ControllerContext:
         if not math.isfinite(check):
             raise InfeasibleError('non-finite torque law output or platform reference')
         out = self.interface.command(tau, ref)
-        self.wgc.record(wgc_in, out.tau_v_applied)
+        if out.alignment < 1.0:
+            # Misaligned wheels (a flip in progress): the rolling constraints the
+            # τ_wgc model relies on do not hold; restart it once they do again.
+            self.wgc.reset()
+        else:
+            self.wgc.record(wgc_in, out.tau_v_applied)
         return out
 
     def measured_parameters(self) -> tuple[float, float]:

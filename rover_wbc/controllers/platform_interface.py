@@ -36,12 +36,15 @@ class PlatformOutput(NamedTuple):
         steering_rate_saturated: A steering-rate feed-forward was clipped.
         tau_v_applied: Platform generalized force the drive torques produce, N
             (0 in velocity mode).
+        alignment: The :func:`alignment_gate` factor the drive command was
+            scaled by (1: steering aligned).
     """
 
     command: WholeBodyCommand
     torque_saturated: bool
     steering_rate_saturated: bool
     tau_v_applied: float
+    alignment: float = 1.0
 
 
 _BRANCHES = tuple((k * math.pi, k % 2 == 0) for k in (-2, -1, 0, 1, 2))

@@ -58,7 +58,7 @@ class PlatformTorqueMode(PlatformInterface):
             np.array(wheel_rates), arm,
             sat or rate_sat or ref.saturated_v or ref.saturated_kappa or ref.saturated_rate,
         )
-        return PlatformOutput(cmd, sat, rate_sat, tau_v)
+        return PlatformOutput(cmd, sat, rate_sat, tau_v, gate)
 
 
 __all__ = ['PlatformTorqueMode']

@@ -37,7 +37,8 @@ class PlatformVelocityMode(PlatformInterface):
         """See :meth:`PlatformInterface.command`; ``tau[0]`` is ignored."""
         angles, rho, rates, rate_sat = self.steer(ref)
         # Assumption 2 check: no wheel rates through misaligned wheels.
-        k = alignment_gate(angles, self.memory.measured) * ref.v / self._radius
+        gate = alignment_gate(angles, self.memory.measured)
+        k = gate * ref.v / self._radius
         wheel_rates = [k * x for x in rho]
         peak = max(abs(wheel_rates[0]), abs(wheel_rates[1]), abs(wheel_rates[2]),
                    abs(wheel_rates[3]))
@@ -51,7 +52,7 @@ class PlatformVelocityMode(PlatformInterface):
             np.array(angles), np.array(rates), self.mode, np.zeros(4), np.array(wheel_rates),
             arm, sat or rate_sat or ref.saturated_v or ref.saturated_kappa or ref.saturated_rate,
         )
-        return PlatformOutput(cmd, sat, rate_sat, 0.0)
+        return PlatformOutput(cmd, sat, rate_sat, 0.0, gate)
 
 
 __all__ = ['PlatformVelocityMode']
