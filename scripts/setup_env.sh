@@ -26,6 +26,11 @@ fi
 
 # The ROS wheels on the index are built for CPython 3.11 (cp311).
 pick_python() {
+  # An apt-installed Jazzy's rclpy is built for the system interpreter.
+  if [ "$ROS_FROM" = apt ]; then
+    if [ -x /usr/bin/python3 ]; then echo /usr/bin/python3; else command -v python3; fi
+    return 0
+  fi
   for cand in "${ROVER_WBC_PYTHON:-}" python3.11 python3; do
     [ -n "$cand" ] || continue
     if command -v "$cand" >/dev/null 2>&1 &&
@@ -33,7 +38,6 @@ pick_python() {
       command -v "$cand"; return 0
     fi
   done
-  if [ "$ROS_FROM" = apt ]; then command -v python3; return 0; fi
   log "ROS 2 Jazzy from the package index needs CPython 3.11; none found (set ROVER_WBC_PYTHON)."
   return 1
 }
