@@ -24,7 +24,7 @@ import sys
 import time
 
 from builtin_interfaces.msg import Duration
-from geometry_msgs.msg import Accel, Pose, Twist
+from geometry_msgs.msg import Accel, Twist
 from nav_msgs.msg import Odometry
 import numpy as np
 import rclpy
@@ -36,8 +36,12 @@ from trajectory_msgs.msg import JointTrajectoryPoint
 import yaml
 
 from rover_wbc.names import ARM_JOINTS, GENERALIZED_COORDS, ODOM_FRAME
+from rover_wbc.nodes.message_conversion import (
+    matrix_from_pose,
+    pose_from_matrix,
+    yaw_from_quaternion,
+)
 from rover_wbc.trajectories import JointTrajectory, TaskTrajectory, load_trajectory_yaml
-from rover_wbc.trajectories.so3 import matrix_to_quaternion_xyzw, quaternion_xyzw_to_matrix
 from rover_wbc_msgs.msg import ControllerState, GoalStatus, TaskTrajectoryPoint
 from rover_wbc_msgs.msg import TaskTrajectory as TaskTrajectoryMsg
 
@@ -50,25 +54,6 @@ def duration_msg(seconds: float) -> Duration:
     """Return a builtin_interfaces/Duration for a non-negative time in s."""
     sec = int(math.floor(seconds))
     return Duration(sec=sec, nanosec=int(round((seconds - sec) * 1e9)) % 1_000_000_000)
-
-
-def pose_msg(T_frame_ee: np.ndarray) -> Pose:
-    """Return a geometry_msgs/Pose for a homogeneous transform (4, 4)."""
-    msg = Pose()
-    msg.position.x, msg.position.y, msg.position.z = (float(v) for v in T_frame_ee[:3, 3])
-    q = matrix_to_quaternion_xyzw(T_frame_ee[:3, :3])
-    msg.orientation.x, msg.orientation.y, msg.orientation.z, msg.orientation.w = (
-        float(v) for v in q)
-    return msg
-
-
-def pose_to_matrix(msg: Pose) -> np.ndarray:
-    """Return the homogeneous transform (4, 4) of a geometry_msgs/Pose."""
-    T = np.eye(4)
-    T[:3, :3] = quaternion_xyzw_to_matrix(
-        [msg.orientation.x, msg.orientation.y, msg.orientation.z, msg.orientation.w])
-    T[:3, 3] = (msg.position.x, msg.position.y, msg.position.z)
-    return T
 
 
 def task_trajectory_msg(traj: TaskTrajectory) -> TaskTrajectoryMsg:
@@ -86,7 +71,7 @@ def task_trajectory_msg(traj: TaskTrajectory) -> TaskTrajectoryMsg:
     for ref in traj.waypoints():
         point = TaskTrajectoryPoint()
         point.time_from_start = duration_msg(ref.t - t0)
-        point.pose = pose_msg(ref.T_odom_ee)
+        pose_from_matrix(ref.T_odom_ee, point.pose)
         point.twist = Twist()
         (point.twist.linear.x, point.twist.linear.y, point.twist.linear.z,
          point.twist.angular.x, point.twist.angular.y, point.twist.angular.z) = (
@@ -157,7 +142,7 @@ class GoalSender(Node):
 
     def _on_odom(self, msg: Odometry) -> None:
         p, q = msg.pose.pose.position, msg.pose.pose.orientation
-        theta = 2.0 * math.atan2(q.z, q.w)
+        theta = yaw_from_quaternion(q.x, q.y, q.z, q.w)
         self.pose_odom = np.array([p.x, p.y, theta])
 
     def ready(self) -> bool:
@@ -174,7 +159,7 @@ class GoalSender(Node):
             q = np.concatenate((self.pose_odom, self.q_arm))
             traj = load_trajectory_yaml(self._data, self._allowed, start_q=q)
             return self.joint_pub, joint_trajectory_msg(traj), traj
-        T_start = pose_to_matrix(self.controller_state.ee_pose)
+        T_start = matrix_from_pose(self.controller_state.ee_pose, 'controller_state.ee_pose')
         traj = load_trajectory_yaml(self._data, self._allowed, start_pose=T_start)
         return self.task_pub, task_trajectory_msg(traj), traj
 

@@ -37,7 +37,11 @@ from sensor_msgs.msg import JointState
 
 from rover_wbc.description import RobotDescription
 from rover_wbc.names import ARM_JOINTS
-from rover_wbc.tools.goal_sender import pose_to_matrix
+from rover_wbc.nodes.message_conversion import (
+    matrix_from_pose,
+    stamp_to_seconds,
+    yaw_from_quaternion,
+)
 from rover_wbc.trajectories.so3 import log3
 from rover_wbc.whole_body_model import WholeBodyModel
 from rover_wbc_msgs.msg import ControllerState
@@ -46,11 +50,6 @@ PHASE_NAMES = {ControllerState.PHASE_TRACKING: 'tracking',
                ControllerState.PHASE_REGULATION: 'regulation',
                ControllerState.PHASE_HOLD: 'hold',
                ControllerState.PHASE_STOPPED: 'stopped'}
-
-
-def stamp_seconds(stamp) -> float:
-    """Return a builtin_interfaces/Time as seconds."""
-    return stamp.sec + 1e-9 * stamp.nanosec
 
 
 class Recorder(Node):
@@ -68,17 +67,17 @@ class Recorder(Node):
 
     def _on_state(self, msg: ControllerState) -> None:
         self.states.append(msg)
-        self.last_stamp = max(self.last_stamp, stamp_seconds(msg.header.stamp))
+        self.last_stamp = max(self.last_stamp, stamp_to_seconds(msg.header.stamp))
 
     def _on_truth(self, msg: Odometry) -> None:
         p, q = msg.pose.pose.position, msg.pose.pose.orientation
-        self.truth[round(stamp_seconds(msg.header.stamp), 6)] = (
-            p.x, p.y, 2.0 * math.atan2(q.z, q.w))
+        self.truth[round(stamp_to_seconds(msg.header.stamp), 6)] = (
+            p.x, p.y, yaw_from_quaternion(q.x, q.y, q.z, q.w))
 
     def _on_joints(self, msg: JointState) -> None:
         pos = dict(zip(msg.name, msg.position))
         if all(j in pos for j in ARM_JOINTS):
-            self.arm[round(stamp_seconds(msg.header.stamp), 6)] = [pos[j] for j in ARM_JOINTS]
+            self.arm[round(stamp_to_seconds(msg.header.stamp), 6)] = [pos[j] for j in ARM_JOINTS]
 
 
 def pose_error(T: np.ndarray, T_des: np.ndarray) -> tuple[float, float]:
@@ -117,11 +116,11 @@ def evaluate(rec: Recorder, goal_time: float) -> dict:
     model = WholeBodyModel(RobotDescription.default())
     rows = []
     for msg in rec.states:
-        t = stamp_seconds(msg.header.stamp)
+        t = stamp_to_seconds(msg.header.stamp)
         if t < goal_time:
             continue
-        T_des = pose_to_matrix(msg.ee_pose_desired)
-        T_odom = pose_to_matrix(msg.ee_pose)
+        T_des = matrix_from_pose(msg.ee_pose_desired)
+        T_odom = matrix_from_pose(msg.ee_pose)
         row = {'t': t, 'phase': PHASE_NAMES.get(msg.phase, str(msg.phase)),
                'p_des': T_des[:3, 3].tolist(), 'p_odom': T_odom[:3, 3].tolist(),
                'e_odom': pose_error(T_odom, T_des)}
@@ -280,7 +279,7 @@ def main(argv=None) -> int:
                 return 1
             done = [s for s in rec.states[-50:] if s.phase != ControllerState.PHASE_TRACKING]
             if tracking_seen and done and end_time is None:
-                end_time = stamp_seconds(done[0].header.stamp)
+                end_time = stamp_to_seconds(done[0].header.stamp)
             if end_time is not None and rec.last_stamp >= end_time + args.settle:
                 break
         else:

@@ -20,12 +20,8 @@ from rover_wbc.nodes.goal_conversion import (  # noqa: E402
     joint_trajectory_from_msg,
     task_trajectory_from_msg,
 )
-from rover_wbc.tools.goal_sender import (  # noqa: E402
-    joint_trajectory_msg,
-    pose_msg,
-    pose_to_matrix,
-    task_trajectory_msg,
-)
+from rover_wbc.nodes.message_conversion import matrix_from_pose, pose_from_matrix  # noqa: E402
+from rover_wbc.tools.goal_sender import joint_trajectory_msg, task_trajectory_msg  # noqa: E402
 from rover_wbc.trajectories import load_trajectory_yaml  # noqa: E402
 from rover_wbc.trajectories.so3 import log3  # noqa: E402
 
@@ -50,7 +46,11 @@ def _context(T_ee, q_des):
 
 def test_pose_message_round_trip():
     T = _start_pose()
-    np.testing.assert_allclose(pose_to_matrix(pose_msg(T)), T, atol=1e-12)
+    from geometry_msgs.msg import Pose
+
+    msg = Pose()
+    pose_from_matrix(T, msg)
+    np.testing.assert_allclose(matrix_from_pose(msg), T, atol=1e-12)
 
 
 @pytest.mark.parametrize('name', TASK_FILES)
