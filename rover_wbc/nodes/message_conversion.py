@@ -31,6 +31,7 @@ from rover_wbc.names import (
     STEER_JOINTS,
 )
 from rover_wbc.robot_state import PlatformMode, RobotState, WholeBodyCommand
+from rover_wbc.trajectories.so3 import matrix_to_quaternion_xyzw as quaternion_from_rotation
 
 QUATERNION_NORM_TOLERANCE = 1e-3
 """Largest accepted deviation of an orientation quaternion's norm from 1."""
@@ -364,41 +365,8 @@ def pose_from_matrix(T: np.ndarray, pose) -> None:
     """Write the homogeneous transform ``T`` (4, 4) into geometry_msgs/Pose ``pose`` in place."""
     R = T[:3, :3]
     pose.position.x, pose.position.y, pose.position.z = (float(v) for v in T[:3, 3])
-    x, y, z, w = quaternion_from_rotation(R)
+    x, y, z, w = (float(v) for v in quaternion_from_rotation(R))
     pose.orientation.x, pose.orientation.y, pose.orientation.z, pose.orientation.w = x, y, z, w
-
-
-def quaternion_from_rotation(R: np.ndarray) -> tuple[float, float, float, float]:
-    """Return the unit quaternion (x, y, z, w), w >= 0, of a rotation matrix (3, 3)."""
-    trace = R[0, 0] + R[1, 1] + R[2, 2]
-    if trace > 0.0:
-        s = 2.0 * math.sqrt(trace + 1.0)
-        w = 0.25 * s
-        x = (R[2, 1] - R[1, 2]) / s
-        y = (R[0, 2] - R[2, 0]) / s
-        z = (R[1, 0] - R[0, 1]) / s
-    elif R[0, 0] > R[1, 1] and R[0, 0] > R[2, 2]:
-        s = 2.0 * math.sqrt(1.0 + R[0, 0] - R[1, 1] - R[2, 2])
-        w = (R[2, 1] - R[1, 2]) / s
-        x = 0.25 * s
-        y = (R[0, 1] + R[1, 0]) / s
-        z = (R[0, 2] + R[2, 0]) / s
-    elif R[1, 1] > R[2, 2]:
-        s = 2.0 * math.sqrt(1.0 + R[1, 1] - R[0, 0] - R[2, 2])
-        w = (R[0, 2] - R[2, 0]) / s
-        x = (R[0, 1] + R[1, 0]) / s
-        y = 0.25 * s
-        z = (R[1, 2] + R[2, 1]) / s
-    else:
-        s = 2.0 * math.sqrt(1.0 + R[2, 2] - R[0, 0] - R[1, 1])
-        w = (R[1, 0] - R[0, 1]) / s
-        x = (R[0, 2] + R[2, 0]) / s
-        y = (R[1, 2] + R[2, 1]) / s
-        z = 0.25 * s
-    if w < 0.0:
-        x, y, z, w = -x, -y, -z, -w
-    n = math.sqrt(x * x + y * y + z * z + w * w)
-    return float(x / n), float(y / n), float(z / n), float(w / n)
 
 
 def matrix_from_pose(pose, what: str = 'pose') -> np.ndarray:

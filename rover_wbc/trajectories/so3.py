@@ -311,14 +311,40 @@ def quaternion_xyzw_to_matrix(q, name: str = 'quaternion', tol: float = 1e-3) ->
 
 
 def matrix_to_quaternion_xyzw(R) -> np.ndarray:
-    """Return the unit quaternion ``(x, y, z, w)``, ``w >= 0``, of a rotation matrix."""
-    r = log3(R)
-    theta = float(np.linalg.norm(r))
-    if theta < 1e-12:
-        return np.array((0.0, 0.0, 0.0, 1.0))
-    axis = r / theta
-    q = np.concatenate((axis * math.sin(0.5 * theta), (math.cos(0.5 * theta),)))
-    return q if q[3] >= 0.0 else -q
+    """Return the unit quaternion ``(x, y, z, w)``, ``w >= 0``, of a rotation matrix (3, 3).
+
+    Shepperd's method (branch on the largest diagonal term), in plain floats:
+    accurate at every angle and cheap enough for the 1 kHz state messages.
+    """
+    trace = R[0, 0] + R[1, 1] + R[2, 2]
+    if trace > 0.0:
+        s = 2.0 * math.sqrt(trace + 1.0)
+        w = 0.25 * s
+        x = (R[2, 1] - R[1, 2]) / s
+        y = (R[0, 2] - R[2, 0]) / s
+        z = (R[1, 0] - R[0, 1]) / s
+    elif R[0, 0] > R[1, 1] and R[0, 0] > R[2, 2]:
+        s = 2.0 * math.sqrt(1.0 + R[0, 0] - R[1, 1] - R[2, 2])
+        w = (R[2, 1] - R[1, 2]) / s
+        x = 0.25 * s
+        y = (R[0, 1] + R[1, 0]) / s
+        z = (R[0, 2] + R[2, 0]) / s
+    elif R[1, 1] > R[2, 2]:
+        s = 2.0 * math.sqrt(1.0 + R[1, 1] - R[0, 0] - R[2, 2])
+        w = (R[0, 2] - R[2, 0]) / s
+        x = (R[0, 1] + R[1, 0]) / s
+        y = 0.25 * s
+        z = (R[1, 2] + R[2, 1]) / s
+    else:
+        s = 2.0 * math.sqrt(1.0 + R[2, 2] - R[0, 0] - R[1, 1])
+        w = (R[1, 0] - R[0, 1]) / s
+        x = (R[0, 2] + R[2, 0]) / s
+        y = (R[1, 2] + R[2, 1]) / s
+        z = 0.25 * s
+    if w < 0.0:
+        x, y, z, w = -x, -y, -z, -w
+    n = math.sqrt(x * x + y * y + z * z + w * w)
+    return np.array((x / n, y / n, z / n, w / n))
 
 
 def rotation_about_z(angle: float) -> np.ndarray:
