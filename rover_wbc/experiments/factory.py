@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from rover_wbc.config_files import config_path  # noqa: F401 - part of this module's API
 from rover_wbc.controller_config import ControllerConfig, load_parameter_file
 from rover_wbc.description import RobotDescription
 from rover_wbc.exceptions import ConfigError
@@ -27,25 +28,6 @@ SENSOR_NOISE_AT_SCALE_1 = {
 }
 """Standard deviations (rad, rad/s, Nm) of the simulator's joint sensor noise at
 ``noise_scale = 1`` (encoder-like; the wheel-rate noise also enters the odometry)."""
-
-
-def config_path(name: str) -> Path:
-    """Return the path of ``config/<name>`` (source checkout, else the installed share dir).
-
-    Raises:
-        ConfigError: If the file is found in neither place.
-    """
-    candidates = [Path(__file__).resolve().parents[2] / 'config' / name]
-    try:
-        from ament_index_python.packages import get_package_share_directory
-
-        candidates.append(Path(get_package_share_directory('rover_wbc')) / 'config' / name)
-    except Exception:  # noqa: BLE001 - ament index absent or package not installed
-        pass
-    for c in candidates:
-        if c.is_file():
-            return c
-    raise ConfigError(f'config file {name!r} not found (looked in {[str(c) for c in candidates]})')
 
 
 def trajectory_kind(path) -> str:

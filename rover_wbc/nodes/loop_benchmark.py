@@ -38,6 +38,8 @@ import numpy as np
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
 
+from rover_wbc.config_files import config_path
+
 REPO = Path(__file__).resolve().parents[2]
 
 
@@ -47,15 +49,6 @@ def _command(name: str, module: str) -> list[str]:
         return [str(installed)]
     found = shutil.which(name)
     return [found] if found else [sys.executable, '-m', module]
-
-
-def _share(name: str) -> Path:
-    local = REPO / 'config' / name
-    if local.exists():
-        return local
-    from ament_index_python.packages import get_package_share_directory
-
-    return Path(get_package_share_directory('rover_wbc')) / 'config' / name
 
 
 def _start(args: list[str], log: Path, env: dict) -> subprocess.Popen:
@@ -102,10 +95,10 @@ def main(argv=None) -> int:
     for extra in args.param:
         node_params += ['-p', extra]
     sim = _start(_command('sim_bridge', 'sim_bridge.node')
-                 + ['--ros-args', '--params-file', str(_share('sim_bridge.yaml')),
+                 + ['--ros-args', '--params-file', str(config_path('sim_bridge.yaml')),
                     '-p', 'time_mode:=realtime'], logs / 'sim_bridge.log', env)
     wbc = _start(_command('wbc_node', 'rover_wbc.nodes.wbc_node')
-                 + ['--ros-args', '--params-file', str(_share('sim.yaml'))] + node_params,
+                 + ['--ros-args', '--params-file', str(config_path('sim.yaml'))] + node_params,
                  logs / 'wbc_node.log', env)
     context = rclpy.Context()
     rclpy.init(context=context, domain_id=domain)

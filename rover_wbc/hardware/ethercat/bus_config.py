@@ -19,6 +19,7 @@ import math
 import pathlib
 import struct
 
+from rover_wbc.config_files import config_path
 from rover_wbc.exceptions import ConfigError
 from rover_wbc.hardware.cia402 import ModeOfOperation
 from rover_wbc.names import DRIVE_JOINTS, STEER_JOINTS
@@ -584,15 +585,9 @@ def load_bus_config(path) -> BusConfig:
 
 
 def default_config_path() -> pathlib.Path:
-    """Return the path of config/ethercat_bus.yaml (source tree or installed share/)."""
-    here = pathlib.Path(__file__).resolve()
-    src = here.parents[3] / 'config' / 'ethercat_bus.yaml'
-    if src.is_file():
-        return src
-    try:
-        from ament_index_python.packages import get_package_share_directory
+    """Return the path of config/ethercat_bus.yaml (source tree or installed share/).
 
-        return pathlib.Path(get_package_share_directory('rover_wbc')) / 'config' / \
-            'ethercat_bus.yaml'
-    except Exception:  # noqa: BLE001 - no ament index: fall back to the source path
-        return src
+    Raises:
+        ConfigError: If it is found in neither place.
+    """
+    return config_path('ethercat_bus.yaml')
